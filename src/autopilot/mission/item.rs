@@ -1,0 +1,47 @@
+//! One mission item, in MAVLink's own terms (command id, frame, seven params) so that a
+//! round trip wire → store → wire or file → store → file is lossless. Semantics (what a
+//! command means, which params are required) live in validation and the navigator.
+
+/// Coordinate frame of a mission item (the MAV_FRAME values we accept).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MissionFrame {
+    /// MAV_FRAME_GLOBAL (0) and GLOBAL_INT (5): altitude AMSL.
+    Global,
+    /// MAV_FRAME_GLOBAL_RELATIVE_ALT (3) and _INT (6): altitude above home.
+    GlobalRelativeAlt,
+    /// MAV_FRAME_MISSION (2): no position (DO / CONDITION items).
+    Mission,
+}
+
+/// One mission item. `None` params mean "not set" (NaN on the wire, `null` in a `.plan`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MissionItem {
+    /// MAV_CMD id (16 NAV_WAYPOINT, 22 NAV_TAKEOFF, ...).
+    pub command: u16,
+    pub frame: MissionFrame,
+    /// params 1-4 of the command.
+    pub params: [Option<f64>; 4],
+    /// [deg] latitude (param 5 / x), `None` = not set.
+    pub lat_deg: Option<f64>,
+    /// [deg] longitude (param 6 / y), `None` = not set.
+    pub lon_deg: Option<f64>,
+    /// [m] altitude (param 7 / z) in `frame`'s altitude reference, `None` = not set.
+    pub alt_m: Option<f64>,
+    /// Continue to the next item automatically.
+    pub autocontinue: bool,
+}
+
+impl MissionItem {
+    /// A NAV_WAYPOINT at a position, altitude relative to home, no hold, default radius.
+    pub fn waypoint(lat_deg: f64, lon_deg: f64, alt_rel_m: f64) -> Self {
+        Self {
+            command: 16,
+            frame: MissionFrame::GlobalRelativeAlt,
+            params: [Some(0.0), None, None, None],
+            lat_deg: Some(lat_deg),
+            lon_deg: Some(lon_deg),
+            alt_m: Some(alt_rel_m),
+            autocontinue: true,
+        }
+    }
+}

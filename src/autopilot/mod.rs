@@ -1,0 +1,17 @@
+//! The autopilot: everything that would run on the flight-controller board.
+//!
+//! It sees the world only through sensor samples (turned into a [`StateEstimate`] by the
+//! estimator) and the airframe geometry, and it outputs normalised motor commands.
+//! Inbound requests arrive as [`command::Command`] / [`command::Setpoint`] values, already
+//! translated from MAVLink by the link; outbound state leaves as [`status::VehicleStatus`]
+//! snapshots and [`status::Event`]s.
+
+pub mod command;
+pub mod control;
+pub mod estimate;
+pub mod mission;
+pub mod navigator;
+pub mod params;
+pub mod status;
+
+pub use estimate::StateEstimate;

@@ -1,0 +1,1 @@
+//! The navigator: mission executor and guidance (turns items into control setpoints).

@@ -1,0 +1,130 @@
+//! What the autopilot reports: one [`VehicleStatus`] snapshot per telemetry tick and a
+//! queue of [`Event`]s. The link encodes these as MAVLink; nothing here knows MAVLink.
+
+use crate::autopilot::command::GeoPoint;
+use crate::{Quat, Vec3};
+
+/// Flight modes, PX4 semantics (the link maps them onto PX4 custom_mode main/sub modes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FlightMode {
+    /// Sticks command attitude and throttle directly (PX4 MANUAL / STABILIZED).
+    Manual,
+    /// Sticks command attitude, throttle commands climb rate (PX4 ALTCTL).
+    Altitude,
+    /// Sticks command velocity, centred sticks hold position (PX4 POSCTL).
+    Position,
+    /// AUTO.TAKEOFF: climb to the takeoff altitude, then hold.
+    Takeoff,
+    /// AUTO.LOITER: hold position (MAVSDK "hold").
+    Hold,
+    /// AUTO.MISSION: fly the stored mission.
+    Mission,
+    /// AUTO.RTL: climb to `RTL_RETURN_ALT`, fly home, land.
+    ReturnToLaunch,
+    /// AUTO.LAND: descend and land.
+    Land,
+    /// OFFBOARD: follow streamed setpoints.
+    Offboard,
+}
+
+/// Landed state (MAV_LANDED_STATE).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LandedState {
+    OnGround,
+    TakingOff,
+    InAir,
+    Landing,
+}
+
+/// Mission progress state (MISSION_STATE).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MissionState {
+    NoMission,
+    NotStarted,
+    Active,
+    Paused,
+    Complete,
+}
+
+/// System status (MAV_STATE).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SystemState {
+    Standby,
+    Active,
+    Critical,
+}
+
+/// Battery as the autopilot's power monitor sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BatteryReport {
+    /// [V] pack terminal voltage.
+    pub voltage_v: f64,
+    /// [A] pack current (positive = discharging).
+    pub current_a: f64,
+    /// [mAh] charge drawn since start.
+    pub consumed_mah: f64,
+    /// Remaining charge 0..1.
+    pub remaining: f64,
+    /// Number of cells in series.
+    pub cells: u8,
+}
+
+/// A complete snapshot of what telemetry reports, taken once per telemetry tick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VehicleStatus {
+    /// [µs] simulated time since start.
+    pub time_us: u64,
+    pub armed: bool,
+    pub mode: FlightMode,
+    pub landed: LandedState,
+    pub system: SystemState,
+    /// Pre-arm checks pass (GPS fix, home set, not crashed).
+    pub armable: bool,
+    /// GPS has a 3D fix.
+    pub gps_fix: bool,
+    /// Home, if set.
+    pub home: Option<GeoPoint>,
+    /// Geodetic position of the vehicle (from the estimate).
+    pub position: GeoPoint,
+    /// [m] position, local NED about home.
+    pub pos_ned_m: Vec3,
+    /// [m/s] velocity, world NED.
+    pub vel_ned_m_s: Vec3,
+    /// Attitude (body FRD → NED).
+    pub att: Quat,
+    /// [rad/s] body rates FRD.
+    pub rate_frd_rad_s: Vec3,
+    /// [m/s²] specific force measured by the IMU, body FRD.
+    pub accel_frd_m_s2: Vec3,
+    /// [m/s] airspeed magnitude.
+    pub airspeed_m_s: f64,
+    /// Normalised motor commands 0..1 as sent to the ESCs.
+    pub motor_cmd: [f64; 4],
+    pub battery: BatteryReport,
+    /// Current mission item (index in the stored mission) and the item count.
+    pub mission_current: u16,
+    pub mission_count: u16,
+    pub mission_state: MissionState,
+    /// CPU load of this vehicle's share of the simulation, 0..1.
+    pub load: f64,
+}
+
+/// Something that happened, for the link to report once (STATUSTEXT, MISSION_ITEM_REACHED,
+/// MISSION_CURRENT on change, ...).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// A human-readable message; `severity` uses MAV_SEVERITY numbering (0 emergency .. 7 debug).
+    Text { severity: u8, text: String },
+    /// The current mission item changed.
+    MissionCurrentChanged { seq: u16 },
+    /// A mission item was reached (every item, DO items included).
+    MissionItemReached { seq: u16 },
+    /// Mission state changed.
+    MissionStateChanged(MissionState),
+    /// Landed state changed.
+    LandedChanged(LandedState),
+    /// Home position changed.
+    HomeChanged(GeoPoint),
+    /// The stored mission was replaced or cleared.
+    MissionReplaced { count: u16 },
+}

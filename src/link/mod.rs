@@ -1,0 +1,1 @@
+//! MAVLink over UDP: the only module where MAVLink types exist.

@@ -1,0 +1,1 @@
+//! Simulated time, pacing, the vehicles and their links.
