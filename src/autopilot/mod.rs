@@ -6,6 +6,7 @@
 //! translated from MAVLink by the link; outbound state leaves as [`status::VehicleStatus`]
 //! snapshots and [`status::Event`]s.
 
+pub mod api;
 pub mod command;
 pub mod control;
 pub mod estimate;

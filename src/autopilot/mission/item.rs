@@ -45,3 +45,33 @@ impl MissionItem {
         }
     }
 }
+
+/// Why one mission item was refused (mapped by the link onto MAV_MISSION_RESULT, and by
+/// the file readers onto a file/line/field message).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ItemError {
+    pub kind: ItemErrorKind,
+    /// Human-readable reason, e.g. "latitude 95 outside -90..90".
+    pub reason: String,
+}
+
+/// The class of an [`ItemError`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ItemErrorKind {
+    /// The MAV_CMD is not one this vehicle flies (MAV_MISSION_UNSUPPORTED).
+    UnsupportedCommand,
+    /// The frame is not accepted for this command (MAV_MISSION_UNSUPPORTED_FRAME).
+    UnsupportedFrame,
+    /// Param n (1..=7; 5 = x/latitude, 6 = y/longitude, 7 = z/altitude) is missing,
+    /// not finite or out of range (MAV_MISSION_INVALID_PARAMn / INVALID_PARAM5_X ...).
+    InvalidParam(u8),
+    /// A reference to another item (DO_JUMP target) is out of the mission
+    /// (MAV_MISSION_INVALID_SEQUENCE).
+    InvalidSequence,
+}
+
+impl std::fmt::Display for ItemError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.reason)
+    }
+}

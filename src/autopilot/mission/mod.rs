@@ -3,4 +3,4 @@
 
 pub mod item;
 
-pub use item::{MissionFrame, MissionItem};
+pub use item::{ItemError, ItemErrorKind, MissionFrame, MissionItem};
