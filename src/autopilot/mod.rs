@@ -8,6 +8,7 @@
 
 pub mod api;
 pub mod command;
+pub mod commander;
 pub mod control;
 pub mod estimate;
 pub mod mission;

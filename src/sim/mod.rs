@@ -1,1 +1,3 @@
 //! Simulated time, pacing, the vehicles and their links.
+
+pub mod clock;
