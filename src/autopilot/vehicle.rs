@@ -1,0 +1,616 @@
+//! [`Autopilot`]: the flight-controller board as one value — commander, parameters,
+//! estimator, navigator, controller and mission store — implementing [`VehicleApi`] for
+//! the link and `update(sensors, dt) -> motor commands` for the simulation runner.
+
+use crate::autopilot::api::VehicleApi;
+use crate::autopilot::command::{Command, CommandResult, GeoPoint, Setpoint};
+use crate::autopilot::commander::{self, CommanderState};
+use crate::autopilot::control::{Controller, FlightTask, StickMode};
+use crate::autopilot::estimator::Estimator;
+use crate::autopilot::mission::{self, ItemError, MissionItem};
+use crate::autopilot::navigator::{NavMode, Navigator};
+use crate::autopilot::params::{ParamError, ParamStore};
+use crate::autopilot::status::{
+    BatteryReport, Event, FlightMode, LandedState, MissionState, SystemState, VehicleStatus,
+};
+use crate::autopilot::StateEstimate;
+use crate::geo::LocalFrame;
+use crate::world::{Airframe, SensorSample};
+use crate::{Quat, Vec3};
+
+/// MAV_SEVERITY values used in STATUSTEXT events.
+pub mod severity {
+    pub const CRITICAL: u8 = 2;
+    pub const WARNING: u8 = 4;
+    pub const NOTICE: u8 = 5;
+    pub const INFO: u8 = 6;
+}
+
+/// Height above home below which a vehicle that has stopped descending counts as
+/// touched down [m]. The ground is flat at home altitude in this world.
+const TOUCHDOWN_HEIGHT_M: f64 = 0.3;
+/// Vertical speed below which the vehicle counts as not moving vertically [m/s].
+const TOUCHDOWN_VZ_M_S: f64 = 0.25;
+/// Time the touchdown conditions must hold [µs].
+const TOUCHDOWN_HOLD_US: u64 = 500_000;
+/// Height above home at which a climbing vehicle counts as airborne [m].
+const LIFTOFF_HEIGHT_M: f64 = 0.5;
+
+/// The on-board autopilot of one vehicle.
+pub struct Autopilot {
+    params: ParamStore,
+    params_generation: u64,
+    estimator: Estimator,
+    controller: Controller,
+    navigator: Navigator,
+    mission: Vec<MissionItem>,
+    /// Local NED frame about the origin (where the vehicle booted).
+    frame: LocalFrame,
+    home: Option<GeoPoint>,
+    armed: bool,
+    mode: FlightMode,
+    landed: LandedState,
+    crashed: bool,
+    est: StateEstimate,
+    now_us: u64,
+    armed_at_us: u64,
+    touchdown_since_us: Option<u64>,
+    landed_at_us: Option<u64>,
+    /// Latest streamed setpoint and when it arrived [µs].
+    offboard: Option<(Setpoint, u64)>,
+    manual: Option<(Setpoint, u64)>,
+    /// Where to hold when a stream is lost.
+    events: Vec<Event>,
+    status: VehicleStatus,
+    battery: BatteryReport,
+    motor_cmd: [f64; 4],
+    last_task: FlightTask,
+}
+
+impl Autopilot {
+    /// A disarmed autopilot on the ground at `origin` (which becomes home once the GPS has a fix).
+    pub fn new(airframe: &Airframe, origin: GeoPoint) -> Self {
+        let params = ParamStore::default();
+        let controller = Controller::new(airframe, &params);
+        let navigator = Navigator::new(&params);
+        let frame = LocalFrame::new(origin);
+        let battery = BatteryReport {
+            voltage_v: 0.0,
+            current_a: 0.0,
+            consumed_mah: 0.0,
+            remaining: 1.0,
+            cells: 0,
+        };
+        let status = VehicleStatus {
+            time_us: 0,
+            armed: false,
+            mode: FlightMode::Hold,
+            landed: LandedState::OnGround,
+            system: SystemState::Standby,
+            armable: false,
+            gps_fix: false,
+            home: None,
+            position: origin,
+            pos_ned_m: Vec3::zeros(),
+            vel_ned_m_s: Vec3::zeros(),
+            att: Quat::identity(),
+            rate_frd_rad_s: Vec3::zeros(),
+            accel_frd_m_s2: Vec3::zeros(),
+            airspeed_m_s: 0.0,
+            motor_cmd: [0.0; 4],
+            battery,
+            mission_current: 0,
+            mission_count: 0,
+            mission_state: MissionState::NoMission,
+            load: 0.0,
+        };
+        Self {
+            params_generation: params.generation(),
+            params,
+            estimator: Estimator::new(),
+            controller,
+            navigator,
+            mission: Vec::new(),
+            frame,
+            home: None,
+            armed: false,
+            mode: FlightMode::Hold,
+            landed: LandedState::OnGround,
+            crashed: false,
+            est: StateEstimate::default(),
+            now_us: 0,
+            armed_at_us: 0,
+            touchdown_since_us: None,
+            landed_at_us: None,
+            offboard: None,
+            manual: None,
+            events: Vec::new(),
+            status,
+            battery,
+            motor_cmd: [0.0; 4],
+            last_task: FlightTask::Idle,
+        }
+    }
+
+    /// One control tick: sensors in, motor commands (0..1) out. Called every physics step.
+    pub fn update(&mut self, sample: &SensorSample, battery: BatteryReport, now_us: u64, dt_s: f64) -> [f64; 4] {
+        self.now_us = now_us;
+        self.battery = battery;
+        self.est = self.estimator.update(sample);
+        if self.params.generation() != self.params_generation {
+            self.params_generation = self.params.generation();
+            self.controller.apply_params(&self.params);
+            self.navigator.apply_params(&self.params);
+        }
+        if self.home.is_none() && self.est.gps_fix {
+            self.set_home(self.frame.to_geo(&self.est.pos_ned_m));
+        }
+        let task = self.choose_task();
+        self.update_landed(&task);
+        self.last_task = task;
+        let out = self.controller.update(&task, &self.est, now_us, dt_s);
+        self.motor_cmd = if self.armed { out.motor_cmd } else { [0.0; 4] };
+        self.motor_cmd
+    }
+
+    /// The plant reports a crash (an impact the airframe does not survive).
+    pub fn notify_crash(&mut self, impact_m_s: f64) {
+        if !self.crashed {
+            self.crashed = true;
+            self.armed = false;
+            self.text(severity::CRITICAL, format!("Crash: touchdown at {impact_m_s:.1} m/s, motors stopped"));
+        }
+    }
+
+    /// Rebuild the telemetry snapshot (call before the link reads it).
+    pub fn refresh_status(&mut self, accel_frd_m_s2: Vec3, load: f64) {
+        let s = &mut self.status;
+        s.time_us = self.now_us;
+        s.armed = self.armed;
+        s.mode = self.mode;
+        s.landed = self.landed;
+        s.system = if self.crashed {
+            SystemState::Critical
+        } else if self.armed {
+            SystemState::Active
+        } else {
+            SystemState::Standby
+        };
+        s.gps_fix = self.est.gps_fix;
+        s.armable = !self.crashed && self.est.gps_fix && self.home.is_some();
+        s.home = self.home;
+        s.position = self.frame.to_geo(&self.est.pos_ned_m);
+        s.pos_ned_m = self.est.pos_ned_m - self.home_ned();
+        s.vel_ned_m_s = self.est.vel_ned_m_s;
+        s.att = self.est.att;
+        s.rate_frd_rad_s = self.est.rate_frd_rad_s;
+        s.accel_frd_m_s2 = accel_frd_m_s2;
+        s.airspeed_m_s = self.est.vel_ned_m_s.norm();
+        s.motor_cmd = self.motor_cmd;
+        s.battery = self.battery;
+        s.mission_count = self.mission.len() as u16;
+        s.mission_current = self.navigator.current();
+        s.mission_state = if self.mission.is_empty() { MissionState::NoMission } else { self.navigator.mission_state() };
+        s.load = load;
+    }
+
+    /// Queue a STATUSTEXT-worthy message from outside the autopilot (e.g. the runner).
+    pub fn report(&mut self, severity: u8, text: String) {
+        self.text(severity, text);
+    }
+
+    /// The current estimate.
+    pub fn estimate(&self) -> &StateEstimate {
+        &self.est
+    }
+
+    /// The local frame (origin where the vehicle started).
+    pub fn frame(&self) -> &LocalFrame {
+        &self.frame
+    }
+
+    /// Armed?
+    pub fn armed(&self) -> bool {
+        self.armed
+    }
+
+    /// Current mode.
+    pub fn mode(&self) -> FlightMode {
+        self.mode
+    }
+
+    /// Landed state.
+    pub fn landed(&self) -> LandedState {
+        self.landed
+    }
+
+    /// The controller (for diagnostics such as line progress).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The navigator.
+    pub fn navigator(&self) -> &Navigator {
+        &self.navigator
+    }
+
+    /// The flight task of the last tick.
+    pub fn last_task(&self) -> &FlightTask {
+        &self.last_task
+    }
+
+    /// Home in the local frame [m NED].
+    fn home_ned(&self) -> Vec3 {
+        self.home.map(|h| self.frame.to_ned(&h)).unwrap_or_else(Vec3::zeros)
+    }
+
+    fn set_home(&mut self, home: GeoPoint) {
+        self.home = Some(home);
+        self.navigator.set_home(self.frame.to_ned(&home));
+        self.events.push(Event::HomeChanged(home));
+    }
+
+    fn text(&mut self, severity: u8, text: String) {
+        tracing::info!(target: "autopilot", "{text}");
+        self.events.push(Event::Text { severity, text });
+    }
+
+    fn commander_state(&self) -> CommanderState {
+        CommanderState {
+            armed: self.armed,
+            mode: self.mode,
+            landed: self.landed,
+            gps_fix: self.est.gps_fix,
+            home_set: self.home.is_some(),
+            crashed: self.crashed,
+            mission_count: self.mission.len() as u16,
+            offboard_fresh: self.fresh(self.offboard.as_ref(), "COM_OF_LOSS_T").is_some(),
+            manual_throttle: match self.manual {
+                Some((Setpoint::Manual(m), _)) => Some(m.throttle),
+                _ => None,
+            },
+            arm_without_gps: self.params.get("COM_ARM_WO_GPS") != 0.0,
+        }
+    }
+
+    /// The setpoint in `slot` if it is younger than the loss timeout `param`.
+    fn fresh(&self, slot: Option<&(Setpoint, u64)>, param: &str) -> Option<Setpoint> {
+        let timeout_us = (self.params.get(param) * 1e6) as u64;
+        slot.filter(|(_, t)| self.now_us.saturating_sub(*t) <= timeout_us).map(|(sp, _)| *sp)
+    }
+
+    /// Enter `mode`, telling the navigator what to do.
+    fn enter_mode(&mut self, mode: FlightMode) {
+        let nav = match mode {
+            FlightMode::Mission => Some(NavMode::Mission),
+            FlightMode::Hold => Some(NavMode::Loiter),
+            FlightMode::ReturnToLaunch => Some(NavMode::ReturnToLaunch),
+            FlightMode::Land => Some(NavMode::Land { at: None }),
+            _ => None,
+        };
+        if let Some(nav) = nav {
+            self.navigator.set_mode(nav, &self.est, &self.frame);
+        }
+        if mode != self.mode {
+            tracing::debug!(target: "autopilot", "mode {:?} -> {:?}", self.mode, mode);
+        }
+        self.mode = mode;
+    }
+
+    fn arm(&mut self) {
+        self.armed = true;
+        self.armed_at_us = self.now_us;
+        self.landed_at_us = None;
+        self.controller.reset();
+        self.text(severity::INFO, "Armed".into());
+    }
+
+    fn disarm(&mut self, why: &str) {
+        if self.armed {
+            self.armed = false;
+            self.text(severity::INFO, format!("Disarmed ({why})"));
+        }
+    }
+
+    /// Pick this tick's flight task from mode, streams and navigator.
+    fn choose_task(&mut self) -> FlightTask {
+        if !self.armed || self.crashed {
+            return FlightTask::Idle;
+        }
+        // Auto-disarm on the ground.
+        if self.landed == LandedState::OnGround {
+            let prflt = self.params.get("COM_DISARM_PRFLT");
+            let idle_on_ground = matches!(self.mode, FlightMode::Hold | FlightMode::Land)
+                || (self.mode == FlightMode::Mission && self.navigator.mission_state() == MissionState::Complete);
+            if let Some(landed_at) = self.landed_at_us {
+                let t = self.params.get("COM_DISARM_LAND");
+                if t >= 0.0 && self.now_us.saturating_sub(landed_at) as f64 * 1e-6 >= t {
+                    self.disarm("landed");
+                    self.enter_mode(FlightMode::Hold);
+                    return FlightTask::Idle;
+                }
+            } else if prflt >= 0.0
+                && idle_on_ground
+                && self.now_us.saturating_sub(self.armed_at_us) as f64 * 1e-6 >= prflt
+            {
+                self.disarm("not taken off in time");
+                return FlightTask::Idle;
+            }
+        }
+        match self.mode {
+            FlightMode::Offboard => match self.fresh(self.offboard.as_ref(), "COM_OF_LOSS_T") {
+                Some(Setpoint::Trajectory(t)) => FlightTask::Trajectory {
+                    pos_ned_m: t.pos_ned_m.map(|p| p + self.home_ned()),
+                    vel_ned_m_s: t.vel_ned_m_s,
+                    accel_ned_m_s2: t.accel_ned_m_s2,
+                    yaw_rad: t.yaw_rad,
+                    yaw_rate_rad_s: t.yaw_rate_rad_s,
+                },
+                Some(Setpoint::Attitude(a)) => FlightTask::Attitude { att: a.att, rate_frd_rad_s: a.rate_frd_rad_s, thrust: a.thrust },
+                _ => {
+                    self.text(severity::WARNING, "Offboard setpoints lost: holding position".into());
+                    self.enter_mode(FlightMode::Hold);
+                    self.navigator.update(&self.est, &self.frame, self.now_us, &mut self.events)
+                }
+            },
+            FlightMode::Manual | FlightMode::Altitude | FlightMode::Position => {
+                let stick = match self.mode {
+                    FlightMode::Manual => StickMode::Stabilized,
+                    FlightMode::Altitude => StickMode::Altitude,
+                    _ => StickMode::Position,
+                };
+                match self.fresh(self.manual.as_ref(), "COM_RC_LOSS_T") {
+                    Some(Setpoint::Manual(m)) => FlightTask::Manual {
+                        roll: m.roll,
+                        pitch: m.pitch,
+                        yaw: m.yaw,
+                        throttle: m.throttle,
+                        mode: stick,
+                    },
+                    _ if self.landed == LandedState::OnGround => FlightTask::Idle,
+                    _ => {
+                        self.text(severity::WARNING, "Manual control lost: holding position".into());
+                        self.enter_mode(FlightMode::Hold);
+                        self.navigator.update(&self.est, &self.frame, self.now_us, &mut self.events)
+                    }
+                }
+            }
+            FlightMode::Takeoff => {
+                let task = self.navigator.update(&self.est, &self.frame, self.now_us, &mut self.events);
+                if self.navigator.takeoff_complete() {
+                    self.enter_mode(FlightMode::Hold);
+                }
+                task
+            }
+            _ => {
+                let task = self.navigator.update(&self.est, &self.frame, self.now_us, &mut self.events);
+                if self.mode == FlightMode::Hold && self.landed == LandedState::OnGround {
+                    // Armed on the ground in hold: spin at idle, do not lift off.
+                    return FlightTask::Idle;
+                }
+                task
+            }
+        }
+    }
+
+    /// Landed-state machine: liftoff, airborne, landing, touchdown.
+    fn update_landed(&mut self, task: &FlightTask) {
+        let height = -(self.est.pos_ned_m.z - self.home_ned().z);
+        let vz = self.est.vel_ned_m_s.z;
+        let before = self.landed;
+        match self.landed {
+            LandedState::OnGround => {
+                if self.armed && height > 0.1 && vz < -0.1 {
+                    self.landed = LandedState::TakingOff;
+                }
+            }
+            LandedState::TakingOff => {
+                if height > LIFTOFF_HEIGHT_M && !matches!(self.mode, FlightMode::Takeoff) {
+                    self.landed = LandedState::InAir;
+                } else if self.mode == FlightMode::Takeoff && self.navigator.takeoff_complete() {
+                    self.landed = LandedState::InAir;
+                } else if height > 2.0 * LIFTOFF_HEIGHT_M && !matches!(task, FlightTask::Takeoff { .. }) {
+                    self.landed = LandedState::InAir;
+                }
+            }
+            LandedState::InAir => {
+                if matches!(task, FlightTask::Land { .. }) {
+                    self.landed = LandedState::Landing;
+                }
+            }
+            LandedState::Landing => {
+                if !matches!(task, FlightTask::Land { .. }) {
+                    self.landed = LandedState::InAir;
+                }
+            }
+        }
+        // Touchdown: low, not moving vertically, for a while (any airborne state).
+        if self.landed != LandedState::OnGround && self.landed != LandedState::TakingOff || (self.landed == LandedState::TakingOff && !self.armed) {
+            if height < TOUCHDOWN_HEIGHT_M && vz.abs() < TOUCHDOWN_VZ_M_S {
+                let since = *self.touchdown_since_us.get_or_insert(self.now_us);
+                if self.now_us - since >= TOUCHDOWN_HOLD_US {
+                    self.landed = LandedState::OnGround;
+                    self.landed_at_us = Some(self.now_us);
+                    self.touchdown_since_us = None;
+                }
+            } else {
+                self.touchdown_since_us = None;
+            }
+        }
+        if self.landed != before {
+            self.events.push(Event::LandedChanged(self.landed));
+            if self.landed == LandedState::OnGround {
+                self.text(severity::INFO, "Landing detected".into());
+            }
+        }
+    }
+}
+
+impl VehicleApi for Autopilot {
+    fn command(&mut self, cmd: Command) -> CommandResult {
+        let s = self.commander_state();
+        let result = match cmd {
+            Command::Arm { force } => {
+                let r = commander::check_arm(&s, force);
+                if r == CommandResult::Accepted && !self.armed {
+                    self.arm();
+                }
+                r
+            }
+            Command::Disarm { force } => {
+                let r = commander::check_disarm(&s, force);
+                if r == CommandResult::Accepted {
+                    self.disarm(if force { "forced" } else { "commanded" });
+                }
+                r
+            }
+            Command::Takeoff { alt_amsl_m, .. } => {
+                let home_alt = self.home.map(|h| h.alt_amsl_m).unwrap_or(0.0);
+                let rel = match alt_amsl_m {
+                    Some(a) => a - home_alt,
+                    None => self.params.get("MIS_TAKEOFF_ALT"),
+                };
+                let r = commander::check_takeoff(&s, rel);
+                if r == CommandResult::Accepted {
+                    self.navigator.set_mode(NavMode::Takeoff { alt_amsl_m: home_alt + rel }, &self.est, &self.frame);
+                    self.mode = FlightMode::Takeoff;
+                }
+                r
+            }
+            Command::Land { at, .. } => {
+                if !self.armed || self.landed == LandedState::OnGround {
+                    CommandResult::Denied("Land denied: vehicle not flying".into())
+                } else {
+                    let at = at.map(|(lat, lon)| GeoPoint { lat_deg: lat, lon_deg: lon, alt_amsl_m: 0.0 });
+                    self.navigator.set_mode(NavMode::Land { at }, &self.est, &self.frame);
+                    self.mode = FlightMode::Land;
+                    CommandResult::Accepted
+                }
+            }
+            Command::ReturnToLaunch => self.switch_mode(&s, FlightMode::ReturnToLaunch),
+            Command::SetMode(mode) => self.switch_mode(&s, mode),
+            Command::Hold => self.switch_mode(&s, FlightMode::Hold),
+            Command::MissionStart { first_item } => {
+                if let Some(first) = first_item {
+                    if usize::from(first) >= self.mission.len() {
+                        return self.refuse(CommandResult::Denied(format!(
+                            "Mission start denied: item {first} outside mission of {}",
+                            self.mission.len()
+                        )));
+                    }
+                    self.navigator.set_current(first);
+                }
+                self.switch_mode(&s, FlightMode::Mission)
+            }
+            Command::Reposition { lat_deg, lon_deg, alt_amsl_m, speed_m_s, yaw_rad } => {
+                if !self.armed || self.landed == LandedState::OnGround {
+                    CommandResult::Denied("Reposition denied: vehicle not flying".into())
+                } else {
+                    let here = self.frame.to_geo(&self.est.pos_ned_m);
+                    let target = GeoPoint {
+                        lat_deg: lat_deg.unwrap_or(here.lat_deg),
+                        lon_deg: lon_deg.unwrap_or(here.lon_deg),
+                        alt_amsl_m: alt_amsl_m.unwrap_or(here.alt_amsl_m),
+                    };
+                    if let Some(v) = speed_m_s {
+                        self.navigator.set_cruise_speed(Some(v));
+                    }
+                    self.navigator.set_mode(NavMode::Reposition { target, yaw_rad }, &self.est, &self.frame);
+                    self.mode = FlightMode::Hold;
+                    CommandResult::Accepted
+                }
+            }
+            Command::ChangeSpeed { speed_m_s } => match speed_m_s {
+                Some(v) if !(0.0..=30.0).contains(&v) => {
+                    CommandResult::Denied(format!("Speed {v:.1} m/s outside 0..30 m/s"))
+                }
+                v => {
+                    self.navigator.set_cruise_speed(v.filter(|v| *v > 0.0));
+                    CommandResult::Accepted
+                }
+            },
+            Command::SetHome(p) => {
+                let home = p.unwrap_or_else(|| self.frame.to_geo(&self.est.pos_ned_m));
+                self.set_home(home);
+                CommandResult::Accepted
+            }
+            Command::SetMissionCurrent(seq) => {
+                if usize::from(seq) < self.mission.len() && self.navigator.set_current(seq) {
+                    CommandResult::Accepted
+                } else {
+                    CommandResult::Denied(format!("Set current denied: item {seq} outside mission of {}", self.mission.len()))
+                }
+            }
+        };
+        self.refuse(result)
+    }
+
+    fn setpoint(&mut self, sp: Setpoint, now_us: u64) {
+        match sp {
+            Setpoint::Manual(_) => self.manual = Some((sp, now_us)),
+            _ => self.offboard = Some((sp, now_us)),
+        }
+    }
+
+    fn params(&self) -> &ParamStore {
+        &self.params
+    }
+
+    fn set_param(&mut self, name: &str, value: f64) -> Result<usize, ParamError> {
+        self.params.set(name, value)
+    }
+
+    fn mission(&self) -> &[MissionItem] {
+        &self.mission
+    }
+
+    fn replace_mission(&mut self, items: Vec<MissionItem>) -> Result<(), (u16, ItemError)> {
+        mission::validate_mission(&items)?;
+        let count = items.len() as u16;
+        self.mission = items.clone();
+        self.navigator.set_mission(items);
+        self.events.push(Event::MissionReplaced { count });
+        Ok(())
+    }
+
+    fn clear_mission(&mut self) {
+        self.mission.clear();
+        self.navigator.set_mission(Vec::new());
+        if self.mode == FlightMode::Mission {
+            self.enter_mode(FlightMode::Hold);
+        }
+        self.events.push(Event::MissionReplaced { count: 0 });
+    }
+
+    fn validate_item(&self, item: &MissionItem) -> Result<(), ItemError> {
+        mission::validate_item(item)
+    }
+
+    fn status(&self) -> &VehicleStatus {
+        &self.status
+    }
+
+    fn take_events(&mut self) -> Vec<Event> {
+        std::mem::take(&mut self.events)
+    }
+}
+
+impl Autopilot {
+    /// Switch mode after the commander's checks.
+    fn switch_mode(&mut self, s: &CommanderState, mode: FlightMode) -> CommandResult {
+        let r = commander::check_mode(s, mode);
+        if r == CommandResult::Accepted {
+            self.enter_mode(mode);
+        }
+        r
+    }
+
+    /// Log a refusal's reason (the link sends it to the client as STATUSTEXT) and pass the
+    /// result on.
+    fn refuse(&mut self, r: CommandResult) -> CommandResult {
+        if let CommandResult::Denied(why) | CommandResult::TemporarilyRejected(why) | CommandResult::Failed(why) = &r {
+            tracing::warn!(target: "autopilot", "{why}");
+        }
+        r
+    }
+}

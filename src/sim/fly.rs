@@ -1,0 +1,268 @@
+//! `quadsitl fly`: a mission flown headless on the on-board autopilot, with a JSON report.
+//!
+//! The sequence is what a ground-station script does: wait until armable, arm, start the
+//! mission (which takes off into it), follow it, and — if the mission ends without
+//! landing — return and land. The flight is measured against the plan from ground truth.
+
+use std::io::Write;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::autopilot::api::VehicleApi;
+use crate::autopilot::command::{Command, CommandResult};
+use crate::autopilot::control::FlightTask;
+use crate::autopilot::mission::MissionItem;
+use crate::autopilot::status::{Event, FlightMode, LandedState, MissionState};
+use crate::sim::clock::{Pacer, SimClock};
+use crate::sim::config::SimConfig;
+use crate::sim::vehicle::SimVehicle;
+use crate::Vec3;
+
+/// What `fly` prints (CONTRACT.md "Reports", plus accuracy figures).
+#[derive(Clone, Debug, Serialize)]
+pub struct FlyReport {
+    pub completed: bool,
+    pub landed: bool,
+    pub crashed: bool,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub realtime_factor: f64,
+    /// [m] flown path length (ground truth).
+    pub distance_m: f64,
+    /// [m] largest distance from the leg being flown (3-D, straight-line legs).
+    pub max_cross_track_m: f64,
+    /// [m] RMS of that distance.
+    pub rms_cross_track_m: f64,
+    /// [m] largest vertical deviation from the leg while cruising (more than 10 m from
+    /// either end of a leg).
+    pub max_alt_error_m: f64,
+    /// Items reached, numbered as the file numbers them, in order, repeats included.
+    pub items_reached: Vec<u32>,
+    /// [m] closest approach to each positional item reached, in the same order.
+    pub waypoint_miss_m: Vec<f64>,
+    pub battery_used_pct: f64,
+    /// [lat_deg, lon_deg, alt_amsl_m] ground truth at the end.
+    pub final_position: [f64; 3],
+    /// [m] horizontal distance from home at the end.
+    pub landing_error_m: f64,
+    /// Why the flight ended, when it did not complete.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
+}
+
+/// Options of one headless flight.
+pub struct FlyOptions {
+    /// Give up after this much simulated time [s].
+    pub timeout_s: f64,
+    /// Write the ground-truth state every 10 ms of sim time here (for determinism checks).
+    pub state_log: Option<Box<dyn Write>>,
+}
+
+/// Distance from `p` to the segment `a → b`.
+fn distance_to_segment(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (a + ab * t - p).norm()
+}
+
+/// Fly `items` (numbered `numbers` in the file) on vehicle 0 of `cfg`.
+pub fn fly(cfg: &SimConfig, items: Vec<MissionItem>, numbers: Vec<u32>, mut opts: FlyOptions) -> Result<FlyReport, String> {
+    let wall_start = Instant::now();
+    let mut v = SimVehicle::new(&cfg.airframe, cfg.home, cfg.plant_config(0), cfg.sysid);
+    if let Err((seq, e)) = v.autopilot.replace_mission(items.clone()) {
+        let n = numbers.get(usize::from(seq)).copied().unwrap_or(u32::from(seq));
+        return Err(format!("mission item {n}: {e}"));
+    }
+    let mut clock = SimClock::from_rate_hz(cfg.physics_hz);
+    let pacer = Pacer::new(cfg.speedup, 0);
+    let dt = clock.step_s();
+    let timeout_us = (opts.timeout_s.max(0.0) * 1e6) as u64;
+    let home_frame = crate::geo::LocalFrame::new(cfg.home);
+
+    let mut phase = Phase::WaitArmable;
+    let mut failure = None;
+    let mut items_reached = Vec::new();
+    let mut waypoint_miss_m = Vec::new();
+    let mut closest: Option<f64> = None;
+    let mut distance_m = 0.0;
+    let mut max_xt: f64 = 0.0;
+    let (mut sum_xt2, mut n_xt) = (0.0, 0u64);
+    let mut max_alt_err: f64 = 0.0;
+    let mut last_pos = v.plant.body().pos_ned_m;
+    let mut current_seq: Option<u16> = None;
+    let mut mission_done = false;
+    let mut next_log_us = 0;
+
+    loop {
+        let now = clock.now_us();
+        v.step(now, dt);
+        clock.tick();
+        if let Some(wait) = pacer.wait_for(clock.now_us()) {
+            std::thread::sleep(wait);
+        }
+        let pos = v.plant.body().pos_ned_m;
+        distance_m += (pos - last_pos).norm();
+        last_pos = pos;
+        if let Some(log) = opts.state_log.as_mut() {
+            if now >= next_log_us {
+                next_log_us = now + 10_000;
+                let b = v.plant.body();
+                let q = b.att.quaternion();
+                writeln!(
+                    log,
+                    "{now},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+                    b.pos_ned_m.x, b.pos_ned_m.y, b.pos_ned_m.z, b.vel_ned_m_s.x, b.vel_ned_m_s.y, b.vel_ned_m_s.z,
+                    q.w, q.i, q.j, q.k
+                )
+                .map_err(|e| format!("state log: {e}"))?;
+            }
+        }
+        // Track against the leg being flown.
+        if let FlightTask::Line { from_ned_m, to_ned_m, .. } = *v.autopilot.last_task() {
+            let est_to_truth = pos; // truth position in the plant frame == autopilot local frame
+            let d = distance_to_segment(&est_to_truth, &from_ned_m, &to_ned_m);
+            max_xt = max_xt.max(d);
+            sum_xt2 += d * d;
+            n_xt += 1;
+            let along = (to_ned_m - from_ned_m).norm();
+            if along > 20.0 && (pos - from_ned_m).norm() > 10.0 && (pos - to_ned_m).norm() > 10.0 {
+                let t = ((pos - from_ned_m).dot(&(to_ned_m - from_ned_m)) / (along * along)).clamp(0.0, 1.0);
+                let z_plan = from_ned_m.z + t * (to_ned_m.z - from_ned_m.z);
+                max_alt_err = max_alt_err.max((pos.z - z_plan).abs());
+            }
+        }
+        if let Some(seq) = current_seq {
+            if let Some(p) = item_target(&items, seq, &home_frame, &v) {
+                let d = (pos - p).norm();
+                closest = Some(closest.map_or(d, |c: f64| c.min(d)));
+            }
+        }
+        for ev in v.autopilot.take_events() {
+            match ev {
+                Event::MissionItemReached { seq } => {
+                    items_reached.push(numbers.get(usize::from(seq)).copied().unwrap_or(u32::from(seq)));
+                    if item_target(&items, seq, &home_frame, &v).is_some() {
+                        waypoint_miss_m.push(closest.unwrap_or(f64::NAN));
+                    }
+                }
+                Event::MissionCurrentChanged { seq } => {
+                    current_seq = Some(seq);
+                    closest = None;
+                }
+                Event::MissionStateChanged(MissionState::Complete) => mission_done = true,
+                Event::Text { text, .. } => tracing::debug!(target: "fly", "{text}"),
+                _ => {}
+            }
+        }
+        v.refresh_status();
+        let crashed = v.autopilot.status().system == crate::autopilot::status::SystemState::Critical;
+        if crashed {
+            failure = Some("vehicle crashed".to_string());
+            break;
+        }
+        match phase {
+            Phase::WaitArmable => {
+                if v.autopilot.status().armable {
+                    match v.autopilot.command(Command::Arm { force: false }) {
+                        CommandResult::Accepted => {}
+                        r => {
+                            failure = Some(format!("arming refused: {r:?}"));
+                            break;
+                        }
+                    }
+                    match v.autopilot.command(Command::MissionStart { first_item: None }) {
+                        CommandResult::Accepted => phase = Phase::Mission,
+                        r => {
+                            failure = Some(format!("mission start refused: {r:?}"));
+                            break;
+                        }
+                    }
+                }
+            }
+            Phase::Mission => {
+                if mission_done || v.autopilot.navigator().mission_state() == MissionState::Complete {
+                    mission_done = true;
+                    if v.autopilot.landed() == LandedState::OnGround {
+                        phase = Phase::Landed;
+                    } else if !matches!(v.autopilot.mode(), FlightMode::ReturnToLaunch | FlightMode::Land)
+                        && !matches!(v.autopilot.last_task(), FlightTask::Land { .. })
+                    {
+                        // Mission ended in the air: come home and land.
+                        let _ = v.autopilot.command(Command::ReturnToLaunch);
+                        phase = Phase::Returning;
+                    }
+                }
+            }
+            Phase::Returning => {
+                if v.autopilot.landed() == LandedState::OnGround {
+                    phase = Phase::Landed;
+                }
+            }
+            Phase::Landed => {
+                if !v.autopilot.armed() {
+                    break;
+                }
+            }
+        }
+        if now >= timeout_us {
+            failure = Some(format!("timeout after {:.0} s of simulated time in phase {phase:?}", opts.timeout_s));
+            break;
+        }
+    }
+    let sim_time_s = clock.now_s();
+    let wall_time_s = wall_start.elapsed().as_secs_f64();
+    let truth = v.plant.body().pos_ned_m;
+    let geo = v.autopilot.frame().to_geo(&truth);
+    let crashed = failure.as_deref() == Some("vehicle crashed");
+    let landed = v.autopilot.landed() == LandedState::OnGround && !crashed;
+    let home_ned = home_frame.to_ned(&v.autopilot.status().home.unwrap_or(cfg.home));
+    let b = v.plant.battery();
+    Ok(FlyReport {
+        completed: mission_done && failure.is_none(),
+        landed,
+        crashed,
+        sim_time_s,
+        wall_time_s,
+        realtime_factor: if wall_time_s > 0.0 { sim_time_s / wall_time_s } else { f64::INFINITY },
+        distance_m,
+        max_cross_track_m: max_xt,
+        rms_cross_track_m: if n_xt > 0 { (sum_xt2 / n_xt as f64).sqrt() } else { 0.0 },
+        max_alt_error_m: max_alt_err,
+        items_reached,
+        waypoint_miss_m,
+        battery_used_pct: (1.0 - b.remaining) * 100.0,
+        final_position: [geo.lat_deg, geo.lon_deg, geo.alt_amsl_m],
+        landing_error_m: ((truth - home_ned).xy()).norm(),
+        failure,
+    })
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    WaitArmable,
+    Mission,
+    Returning,
+    Landed,
+}
+
+/// Local NED target of a positional mission item, if it has one.
+fn item_target(items: &[MissionItem], seq: u16, frame: &crate::geo::LocalFrame, v: &SimVehicle) -> Option<Vec3> {
+    use crate::autopilot::mission::MissionFrame;
+    let it = items.get(usize::from(seq))?;
+    if !matches!(it.command, 16 | 17 | 19) {
+        return None;
+    }
+    let (lat, lon) = (it.lat_deg?, it.lon_deg?);
+    if lat == 0.0 && lon == 0.0 {
+        return None;
+    }
+    let home = v.autopilot.status().home?;
+    let alt = match it.frame {
+        MissionFrame::Global => it.alt_m?,
+        MissionFrame::GlobalRelativeAlt => home.alt_amsl_m + it.alt_m?,
+        MissionFrame::Mission => return None,
+    };
+    Some(frame.to_ned(&crate::autopilot::command::GeoPoint { lat_deg: lat, lon_deg: lon, alt_amsl_m: alt }))
+}

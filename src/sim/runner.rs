@@ -1,0 +1,145 @@
+//! `quadsitl run`: N vehicles on one simulation clock, each with its own links, stepped
+//! on as many threads as the machine has cores, paced against the wall clock.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use crate::autopilot::vehicle::severity;
+use crate::link::{LinkConfig, LinkSpec, VehicleLink};
+use crate::sim::clock::{Pacer, SimClock};
+use crate::sim::config::SimConfig;
+use crate::sim::vehicle::SimVehicle;
+
+/// The PX4 SITL default links: GCS on 14550, API (MAVSDK) on 14540.
+pub fn default_links() -> Vec<LinkSpec> {
+    vec![
+        LinkSpec::UdpOut(([127, 0, 0, 1], 14550).into()),
+        LinkSpec::UdpOut(([127, 0, 0, 1], 14540).into()),
+    ]
+}
+
+/// The links of vehicle `i` (CONTRACT.md): an `udpout` destination is shared except the
+/// default API port, which is offset by `i` (PX4 multi-vehicle layout); an `udpin` port
+/// is offset by `i`.
+pub fn links_of(specs: &[LinkSpec], defaults: bool, i: u32) -> Vec<LinkSpec> {
+    specs
+        .iter()
+        .map(|s| match s {
+            LinkSpec::UdpOut(a) if defaults && a.port() == 14540 => {
+                let mut a = *a;
+                a.set_port(a.port().wrapping_add(i as u16));
+                LinkSpec::UdpOut(a)
+            }
+            LinkSpec::UdpOut(a) => LinkSpec::UdpOut(*a),
+            LinkSpec::UdpIn(a) => {
+                let mut a = *a;
+                a.set_port(a.port().wrapping_add(i as u16));
+                LinkSpec::UdpIn(a)
+            }
+        })
+        .collect()
+}
+
+/// Build the vehicles of `cfg` (without links).
+pub fn build_vehicles(cfg: &SimConfig) -> Vec<SimVehicle> {
+    (0..cfg.vehicles)
+        .map(|i| {
+            SimVehicle::new(&cfg.airframe, cfg.home_of(i), cfg.plant_config(i), cfg.sysid.wrapping_add(i as u8))
+        })
+        .collect()
+}
+
+/// Serve MAVLink until `shutdown` is set. Returns an error message if a link cannot open.
+pub fn run(cfg: &SimConfig, mut vehicles: Vec<SimVehicle>, shutdown: Arc<AtomicBool>) -> Result<(), String> {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .thread_name("quadsitl-io")
+        .enable_all()
+        .build()
+        .map_err(|e| format!("cannot start the I/O runtime: {e}"))?;
+    let defaults = cfg.links.is_empty();
+    let specs = if defaults { default_links() } else { cfg.links.clone() };
+    for (i, v) in vehicles.iter_mut().enumerate() {
+        let lc = LinkConfig { sysid: v.sysid, links: links_of(&specs, defaults, i as u32) };
+        let link = VehicleLink::open(&lc, rt.handle()).map_err(|e| format!("vehicle {} (sysid {}): cannot open links {:?}: {e}", i, v.sysid, lc.links))?;
+        v.link = Some(link);
+    }
+    {
+        let shutdown = shutdown.clone();
+        rt.spawn(async move {
+            wait_for_signal().await;
+            shutdown.store(true, Ordering::SeqCst);
+        });
+    }
+    tracing::info!(
+        "{} vehicle(s), sysid {}.., {:?}, speedup {}",
+        vehicles.len(),
+        cfg.sysid,
+        specs,
+        if cfg.speedup > 0.0 { cfg.speedup.to_string() } else { "max".into() }
+    );
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(vehicles.len()).max(1);
+    let chunk = vehicles.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        for (t, part) in vehicles.chunks_mut(chunk).enumerate() {
+            let shutdown = shutdown.clone();
+            let (hz, speedup) = (cfg.physics_hz, cfg.speedup);
+            std::thread::Builder::new()
+                .name(format!("quadsitl-sim-{t}"))
+                .spawn_scoped(scope, move || step_loop(part, hz, speedup, &shutdown))
+                .expect("spawning a simulation thread");
+        }
+    });
+    rt.shutdown_timeout(Duration::from_millis(200));
+    Ok(())
+}
+
+/// Step `vehicles` on one thread until shutdown, paced at `speedup`.
+fn step_loop(vehicles: &mut [SimVehicle], physics_hz: f64, speedup: f64, shutdown: &AtomicBool) {
+    let mut clock = SimClock::from_rate_hz(physics_hz);
+    let mut pacer = Pacer::new(speedup, 0);
+    let dt = clock.step_s();
+    while !shutdown.load(Ordering::Relaxed) {
+        let now = clock.now_us();
+        for v in vehicles.iter_mut() {
+            v.step(now, dt);
+        }
+        clock.tick();
+        if let Some(wait) = pacer.wait_for(clock.now_us()) {
+            if wait > Duration::from_micros(50) {
+                std::thread::sleep(wait);
+            }
+        } else if let Some(achieved) = pacer.lagging(clock.now_us()) {
+            let text = format!(
+                "Simulation cannot keep --speedup {speedup}: running at {achieved:.1}x real time"
+            );
+            tracing::warn!("{text}");
+            for v in vehicles.iter_mut() {
+                v.autopilot.report(severity::WARNING, text.clone());
+            }
+        }
+    }
+}
+
+async fn wait_for_signal() {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        let mut term = match signal(SignalKind::terminate()) {
+            Ok(s) => s,
+            Err(_) => {
+                let _ = tokio::signal::ctrl_c().await;
+                return;
+            }
+        };
+        tokio::select! {
+            _ = tokio::signal::ctrl_c() => {}
+            _ = term.recv() => {}
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = tokio::signal::ctrl_c().await;
+    }
+}

@@ -1,0 +1,73 @@
+//! One simulated vehicle: the world it flies in (plant + sensors) and its autopilot,
+//! joined the way a SITL joins them — motor commands down, sensor samples up, once per
+//! physics step — and optionally its MAVLink link.
+
+use crate::autopilot::command::GeoPoint;
+use crate::autopilot::status::BatteryReport;
+use crate::autopilot::vehicle::Autopilot;
+use crate::link::VehicleLink;
+use crate::world::{Airframe, GroundContact, Plant, PlantConfig, SensorConfig, Sensors};
+use crate::Vec3;
+
+/// How often the telemetry snapshot is rebuilt for the link [µs of sim time].
+const STATUS_PERIOD_US: u64 = 4_000;
+
+/// One vehicle of the simulation.
+pub struct SimVehicle {
+    /// MAVLink system id.
+    pub sysid: u8,
+    pub plant: Plant,
+    pub sensors: Sensors,
+    pub autopilot: Autopilot,
+    pub link: Option<VehicleLink>,
+    next_status_us: u64,
+    accel_frd_m_s2: Vec3,
+}
+
+impl SimVehicle {
+    /// A vehicle at rest on the ground at `home`.
+    pub fn new(airframe: &Airframe, home: GeoPoint, plant_cfg: PlantConfig, sysid: u8) -> Self {
+        let seed = plant_cfg.seed;
+        Self {
+            sysid,
+            plant: Plant::new(airframe, plant_cfg),
+            sensors: Sensors::new(SensorConfig::default(), seed ^ 0x5e45_0a5e),
+            autopilot: Autopilot::new(airframe, home),
+            link: None,
+            next_status_us: 0,
+            accel_frd_m_s2: Vec3::zeros(),
+        }
+    }
+
+    /// Advance one physics step of `dt_s` starting at simulated time `now_us`: handle the
+    /// link at this instant, then sensors → autopilot → plant.
+    pub fn step(&mut self, now_us: u64, dt_s: f64) {
+        if let Some(link) = self.link.as_mut() {
+            if now_us >= self.next_status_us {
+                self.next_status_us = now_us + STATUS_PERIOD_US;
+                self.autopilot.refresh_status(self.accel_frd_m_s2, 0.0);
+            }
+            link.poll(now_us, &mut self.autopilot);
+        }
+        let sample = self.sensors.sample(&self.plant, now_us);
+        self.accel_frd_m_s2 = sample.accel_frd_m_s2;
+        let b = self.plant.battery();
+        let battery = BatteryReport {
+            voltage_v: b.voltage_v,
+            current_a: b.current_a,
+            consumed_mah: b.consumed_mah,
+            remaining: b.remaining,
+            cells: b.cells,
+        };
+        let cmd = self.autopilot.update(&sample, battery, now_us, dt_s);
+        self.plant.step(&cmd, dt_s);
+        if let GroundContact::Crashed { impact_m_s } = self.plant.contact() {
+            self.autopilot.notify_crash(impact_m_s);
+        }
+    }
+
+    /// Rebuild the status snapshot now (for callers without a link).
+    pub fn refresh_status(&mut self) {
+        self.autopilot.refresh_status(self.accel_frd_m_s2, 0.0);
+    }
+}
