@@ -85,6 +85,9 @@ struct FlyArgs {
     /// Give up after this much simulated time [s].
     #[arg(long, default_value_t = 7200.0)]
     timeout: f64,
+    /// Write the ground-truth state (every 10 ms) to this CSV file.
+    #[arg(long)]
+    state_log: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -172,12 +175,117 @@ fn fail(msg: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(2)
 }
 
-fn cmd_run(_a: RunArgs) -> ExitCode {
-    fail("run: not built yet")
+/// Build the library's simulation config from the shared options.
+fn sim_config(a: &SimArgs, default_speedup: f64) -> Result<quadsitl::sim::config::SimConfig, String> {
+    use quadsitl::sim::config::{parse_home, parse_wind, SimConfig};
+    let airframe = quadsitl::world::Airframe::load(&a.airframe).map_err(|e| e.to_string())?;
+    let mut cfg = SimConfig::new(airframe);
+    if let Some(h) = &a.home {
+        cfg.home = parse_home(h)?;
+    }
+    if let Some(w) = &a.wind {
+        cfg.wind = parse_wind(w)?;
+    }
+    let speedup = a.speedup.unwrap_or(default_speedup);
+    if !speedup.is_finite() || speedup < 0.0 {
+        return Err(format!("--speedup {speedup}: must be a finite number >= 0"));
+    }
+    cfg.speedup = speedup;
+    if !(a.physics_hz.is_finite() && (100.0..=10_000.0).contains(&a.physics_hz)) {
+        return Err(format!("--physics-hz {}: must be within 100..10000", a.physics_hz));
+    }
+    cfg.physics_hz = a.physics_hz;
+    if a.vehicles == 0 || a.vehicles > 10_000 {
+        return Err(format!("--vehicles {}: must be within 1..10000", a.vehicles));
+    }
+    if u32::from(a.sysid) + a.vehicles - 1 > 255 || a.sysid == 0 {
+        return Err(format!(
+            "--sysid {} with --vehicles {}: system ids must stay within 1..255",
+            a.sysid, a.vehicles
+        ));
+    }
+    if !(a.spacing.is_finite() && a.spacing >= 0.0) {
+        return Err(format!("--spacing {}: must be a finite number >= 0", a.spacing));
+    }
+    cfg.vehicles = a.vehicles;
+    cfg.sysid = a.sysid;
+    cfg.seed = a.seed;
+    cfg.spacing_m = a.spacing;
+    cfg.links = a
+        .links
+        .iter()
+        .map(|l| quadsitl::link::parse_link(l).map_err(|e| format!("--link {l:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    Ok(cfg)
 }
 
-fn cmd_fly(_a: FlyArgs) -> ExitCode {
-    fail("fly: not built yet")
+fn cmd_run(a: RunArgs) -> ExitCode {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+    let cfg = match sim_config(&a.sim, 1.0) {
+        Ok(c) => c,
+        Err(e) => return fail(e),
+    };
+    let mut vehicles = quadsitl::sim::runner::build_vehicles(&cfg);
+    if let Some(path) = &a.sim.mission {
+        let file = match quadsitl::autopilot::mission::file::load(path) {
+            Ok(f) => f,
+            Err(e) => return fail(e),
+        };
+        for v in vehicles.iter_mut() {
+            use quadsitl::autopilot::api::VehicleApi;
+            if let Err((seq, e)) = v.autopilot.replace_mission(file.items.clone()) {
+                let n = file.numbers.get(usize::from(seq)).copied().unwrap_or(u32::from(seq));
+                return fail(format!("{}: item {n}: {e}", path.display()));
+            }
+        }
+    }
+    let shutdown = Arc::new(AtomicBool::new(false));
+    match quadsitl::sim::runner::run(&cfg, vehicles, shutdown) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => fail(e),
+    }
+}
+
+fn cmd_fly(a: FlyArgs) -> ExitCode {
+    let mut cfg = match sim_config(&a.sim, 0.0) {
+        Ok(c) => c,
+        Err(e) => return fail(e),
+    };
+    let file = match quadsitl::autopilot::mission::file::load(&a.mission_file) {
+        Ok(f) => f,
+        Err(e) => return fail(e),
+    };
+    if a.sim.home.is_none() {
+        if let Some(h) = file.home {
+            cfg.home = h;
+        }
+    }
+    if !(a.timeout.is_finite() && a.timeout > 0.0) {
+        return fail(format!("--timeout {}: must be a positive number of seconds", a.timeout));
+    }
+    let state_log: Option<Box<dyn std::io::Write>> = match &a.state_log {
+        Some(p) => match std::fs::File::create(p) {
+            Ok(f) => Some(Box::new(std::io::BufWriter::new(f))),
+            Err(e) => return fail(format!("{}: {e}", p.display())),
+        },
+        None => None,
+    };
+    let opts = quadsitl::sim::fly::FlyOptions { timeout_s: a.timeout, state_log };
+    match quadsitl::sim::fly::fly(&cfg, file.items, file.numbers, opts) {
+        Ok(report) => {
+            match serde_json::to_string_pretty(&report) {
+                Ok(s) => println!("{s}"),
+                Err(e) => return fail(e),
+            }
+            if report.completed && report.landed {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            }
+        }
+        Err(e) => fail(format!("{}: {e}", a.mission_file.display())),
+    }
 }
 
 fn cmd_openloop(_a: OpenloopArgs) -> ExitCode {
@@ -192,6 +300,33 @@ fn cmd_mission_check(_file: &std::path::Path, _write: Option<PathBuf>) -> ExitCo
     fail("mission check: not built yet")
 }
 
-fn cmd_bench(_a: BenchArgs) -> ExitCode {
-    fail("bench: not built yet")
+fn cmd_bench(a: BenchArgs) -> ExitCode {
+    let airframe = match quadsitl::world::Airframe::load("x650") {
+        Ok(af) => af,
+        Err(e) => return fail(e),
+    };
+    if a.vehicles == 0 || a.vehicles > 100_000 {
+        return fail(format!("--vehicles {}: must be within 1..100000", a.vehicles));
+    }
+    if !(a.seconds.is_finite() && a.seconds > 0.0) {
+        return fail(format!("--seconds {}: must be a positive number", a.seconds));
+    }
+    let mut cfg = quadsitl::sim::config::SimConfig::new(airframe);
+    cfg.vehicles = a.vehicles;
+    let r = quadsitl::sim::bench::bench(&cfg, a.seconds);
+    if a.json {
+        match serde_json::to_string_pretty(&r) {
+            Ok(s) => println!("{s}"),
+            Err(e) => return fail(e),
+        }
+    } else {
+        println!("vehicles             {}", r.vehicles);
+        println!("threads              {}", r.threads);
+        println!("simulated time       {:.1} s per vehicle", r.sim_time_s);
+        println!("wall time            {:.3} s", r.wall_time_s);
+        println!("vehicle steps / s    {:.0}", r.steps_per_s);
+        println!("real-time factor     {:.1}x", r.realtime_factor);
+        println!("ns per vehicle step  {:.0} (per core)", r.ns_per_vehicle_step);
+    }
+    ExitCode::SUCCESS
 }
