@@ -180,12 +180,108 @@ fn cmd_fly(_a: FlyArgs) -> ExitCode {
     fail("fly: not built yet")
 }
 
-fn cmd_openloop(_a: OpenloopArgs) -> ExitCode {
-    fail("openloop: not built yet")
+fn cmd_openloop(a: OpenloopArgs) -> ExitCode {
+    use quadsitl::sim::openloop::{run, OpenloopInput};
+    let airframe = match quadsitl::world::Airframe::load(&a.airframe) {
+        Ok(af) => af,
+        Err(e) => return fail(e),
+    };
+    let four = |s: &str, what: &str| -> Result<[f64; 4], String> {
+        let v: Vec<f64> = s
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("--{what}: {e}"))?;
+        match <[f64; 4]>::try_from(v) {
+            Ok(a) if a.iter().all(|x| x.is_finite() && *x >= 0.0) => Ok(a),
+            Ok(_) => Err(format!("--{what}: values must be finite and >= 0")),
+            Err(v) => Err(format!(
+                "--{what}: need 4 comma-separated values, got {}",
+                v.len()
+            )),
+        }
+    };
+    let input = match (&a.rotor_speeds, &a.voltages) {
+        (Some(w), None) => four(w, "rotor-speeds").map(OpenloopInput::RotorSpeeds),
+        (None, Some(u)) => four(u, "voltages").map(OpenloopInput::Voltages),
+        _ => Err("give --rotor-speeds W1,W2,W3,W4 or --voltages V1,V2,V3,V4".to_string()),
+    };
+    let input = match input {
+        Ok(i) => i,
+        Err(e) => return fail(e),
+    };
+    if !(a.duration.is_finite() && a.duration >= 0.0) {
+        return fail("--duration must be finite and >= 0");
+    }
+    if !(a.dt.is_finite() && a.dt > 0.0 && a.dt <= 0.1) {
+        return fail("--dt must be in (0, 0.1] s");
+    }
+    let file = match std::fs::File::create(&a.csv) {
+        Ok(f) => f,
+        Err(e) => return fail(format!("{}: {e}", a.csv.display())),
+    };
+    let mut w = std::io::BufWriter::new(file);
+    match run(&airframe, input, a.duration, a.dt, &mut w) {
+        Ok(n) => match std::io::Write::flush(&mut w) {
+            Ok(()) => {
+                tracing::info!("openloop: {n} steps written to {}", a.csv.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(format!("{}: {e}", a.csv.display())),
+        },
+        Err(e) => fail(format!("{}: {e}", a.csv.display())),
+    }
 }
 
-fn cmd_airframe_show(_name: &str, _json: bool) -> ExitCode {
-    fail("airframe show: not built yet")
+fn cmd_airframe_show(name: &str, json: bool) -> ExitCode {
+    let airframe = match quadsitl::world::Airframe::load(name) {
+        Ok(af) => af,
+        Err(e) => return fail(e),
+    };
+    let v = airframe.to_json();
+    if json {
+        match serde_json::to_string_pretty(&v) {
+            Ok(s) => println!("{s}"),
+            Err(e) => return fail(e),
+        }
+    } else {
+        let d = &v["derived"];
+        println!("airframe   {} ({})", airframe.name, airframe.source);
+        println!("mass       {:.3} kg", airframe.mass_kg);
+        let i = &airframe.inertia_kg_m2;
+        println!(
+            "inertia    diag [{:.5}, {:.5}, {:.5}] kg m^2",
+            i[(0, 0)],
+            i[(1, 1)],
+            i[(2, 2)]
+        );
+        for (k, r) in airframe.rotors.iter().enumerate() {
+            let p = r.position_frd_m;
+            println!(
+                "rotor {}    [{:+.4}, {:+.4}, {:+.4}] m  {}  k={:.4e}  d={:.4e}",
+                k + 1,
+                p.x,
+                p.y,
+                p.z,
+                if r.spin > 0.0 { "CW " } else { "CCW" },
+                r.thrust_coeff,
+                r.torque_coeff
+            );
+        }
+        println!(
+            "hover      {:.1} rad/s, command {:.3} (full pack)",
+            d["hover_rotor_speed_rad_s"].as_f64().unwrap_or(0.0),
+            d["hover_command_full_battery"].as_f64().unwrap_or(0.0)
+        );
+        println!(
+            "max        {:.1} rad/s ({:.0} rpm), thrust/weight {:.2}",
+            d["max_rotor_speed_rad_s"].as_f64().unwrap_or(0.0),
+            d["max_rotor_speed_rpm"].as_f64().unwrap_or(0.0),
+            d["thrust_to_weight"].as_f64().unwrap_or(0.0)
+        );
+        println!("(use --json for every parameter)");
+    }
+    ExitCode::SUCCESS
 }
 
 fn cmd_mission_check(_file: &std::path::Path, _write: Option<PathBuf>) -> ExitCode {

@@ -1,1 +1,2 @@
 //! Simulated time, pacing, the vehicles and their links.
+pub mod openloop;

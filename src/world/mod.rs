@@ -5,3 +5,22 @@
 //! `docs/model.md`, and every formula here is already in NED/FRD.
 //!
 //! Nothing in this module knows about MAVLink or the autopilot.
+
+pub mod airframe;
+mod airframe_file;
+mod airframe_json;
+pub mod battery;
+pub mod environment;
+pub mod ground;
+pub mod motor;
+pub mod plant;
+pub mod rigid_body;
+pub mod rotor;
+pub mod sensors;
+
+pub use airframe::{Airframe, AirframeError, RotorGeometry};
+pub use battery::BatteryStatus;
+pub use environment::WindConfig;
+pub use ground::GroundContact;
+pub use plant::{Plant, PlantConfig};
+pub use rigid_body::BodyState;

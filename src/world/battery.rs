@@ -1,0 +1,118 @@
+//! LiPo battery pack (seed 002 §2.3): open-circuit voltage from a per-cell table vs state of
+//! charge, internal-resistance sag `V = n·OCV(SoC) − R_int I`, charge counted from the
+//! current `I = Σ (ESC input currents) + avionics`.
+
+use super::airframe::{Airframe, OCV_TABLE_MAX};
+
+/// What a battery monitor reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BatteryStatus {
+    /// [V] terminal voltage (with sag).
+    pub voltage_v: f64,
+    /// [A] current drawn from the pack.
+    pub current_a: f64,
+    /// [mAh] charge drawn since start.
+    pub consumed_mah: f64,
+    /// Remaining state of charge, 0..1.
+    pub remaining: f64,
+    /// Cells in series.
+    pub cells: u8,
+}
+
+/// Battery constants (fixed-size table: no allocation in the step).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BatteryConst {
+    cells: f64,
+    capacity_mah: f64,
+    /// [Ω] internal resistance.
+    pub r_int_ohm: f64,
+    /// [A] avionics current.
+    pub avionics_a: f64,
+    soc: [f64; OCV_TABLE_MAX],
+    ocv: [f64; OCV_TABLE_MAX],
+    n: usize,
+    cells_u8: u8,
+}
+
+/// Battery state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BatteryState {
+    /// [mAh] consumed.
+    pub consumed_mah: f64,
+    /// [A] last current.
+    pub current_a: f64,
+    /// [V] last terminal voltage.
+    pub voltage_v: f64,
+}
+
+impl BatteryConst {
+    /// From the airframe.
+    pub fn new(a: &Airframe) -> BatteryConst {
+        let b = &a.battery;
+        let n = b.ocv_soc.len().min(OCV_TABLE_MAX);
+        let mut soc = [0.0; OCV_TABLE_MAX];
+        let mut ocv = [0.0; OCV_TABLE_MAX];
+        soc[..n].copy_from_slice(&b.ocv_soc[..n]);
+        ocv[..n].copy_from_slice(&b.ocv_v_per_cell[..n]);
+        BatteryConst {
+            cells: f64::from(b.cells),
+            capacity_mah: b.capacity_mah,
+            r_int_ohm: b.internal_resistance_ohm,
+            avionics_a: b.avionics_current_a,
+            soc,
+            ocv,
+            n,
+            cells_u8: b.cells,
+        }
+    }
+
+    /// State of charge 0..1.
+    #[inline]
+    pub fn soc(&self, s: &BatteryState) -> f64 {
+        (1.0 - s.consumed_mah / self.capacity_mah).clamp(0.0, 1.0)
+    }
+
+    /// [V] open-circuit voltage of the pack.
+    #[inline]
+    pub fn ocv_v(&self, s: &BatteryState) -> f64 {
+        self.cells
+            * super::airframe::ocv_lookup(&self.soc[..self.n], &self.ocv[..self.n], self.soc(s))
+    }
+
+    /// Draw current `i_a` [A] (avionics included by the caller) for `dt` [s]: updates the
+    /// charge and the terminal voltage.
+    #[inline]
+    pub fn draw(&self, s: &mut BatteryState, i_a: f64, dt: f64) {
+        s.current_a = i_a;
+        s.consumed_mah += i_a * dt / 3.6;
+        s.voltage_v = (self.ocv_v(s) - self.r_int_ohm * i_a).max(0.0);
+    }
+
+    /// Status report.
+    pub fn status(&self, s: &BatteryState) -> BatteryStatus {
+        BatteryStatus {
+            voltage_v: s.voltage_v,
+            current_a: s.current_a,
+            consumed_mah: s.consumed_mah,
+            remaining: self.soc(s),
+            cells: self.cells_u8,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sag_and_charge_count() {
+        let a = Airframe::x650();
+        let c = BatteryConst::new(&a);
+        let mut s = BatteryState::default();
+        c.draw(&mut s, 10.0, 36.0); // 10 A for 36 s = 100 mAh
+        assert!((s.consumed_mah - 100.0).abs() < 1e-9);
+        let expect = c.ocv_v(&s) - 0.02 * 10.0;
+        assert!((s.voltage_v - expect).abs() < 1e-12);
+        assert!((c.status(&s).remaining - (1.0 - 100.0 / 4000.0)).abs() < 1e-12);
+    }
+}

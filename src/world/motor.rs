@@ -1,0 +1,133 @@
+//! Brushless motor as a DC motor (seed 000) or its first-order reduction (seed 002 (23)).
+//!
+//! seed 000: `L di/dt = u − R i − Kφ ω`, `J ω̇ = Kφ i − d ω² − f ω`, with R the winding plus
+//! ESC resistance, J the rotor (propeller + bell) inertia and `d ω²` the propeller drag torque.
+//!
+//! Integration. The electrical pole is near −R/L (≈ −2600 1/s for the x650 motor), so
+//! at 1 kHz `|λ dt| ≈ 2.6`: explicit RK4 would sit at the edge of its stability region
+//! (2.78) and be inaccurate. The motor is therefore integrated with the linearly implicit
+//! trapezoidal rule (a 2-stage Rosenbrock method, second order, A-stable):
+//! `x₁ = x₀ + (I − h/2 J_f)⁻¹ h f(x₀)`, with J_f the exact 2×2 Jacobian. It keeps fixed
+//! points exactly (steady speed = analytic root) and damps the electrical mode at any step.
+
+use super::airframe::{Airframe, MotorModel};
+
+/// State of one motor.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotorState {
+    /// [A] winding current.
+    pub current_a: f64,
+    /// [rad/s] rotor speed (≥ 0).
+    pub speed_rad_s: f64,
+}
+
+/// Constants of the motor + rotor, precomputed from the airframe.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorConst {
+    /// Model.
+    pub model: MotorModel,
+    /// [Ω] winding + ESC resistance.
+    pub r_ohm: f64,
+    /// [H] inductance.
+    pub l_h: f64,
+    /// [V s/rad] Kφ.
+    pub kphi: f64,
+    /// [kg m²] rotor inertia J.
+    pub j: f64,
+    /// [N m/(rad/s)²] propeller drag torque coefficient d (seed 000 α).
+    pub d: f64,
+    /// [N m s/rad] viscous friction f_m.
+    pub f: f64,
+}
+
+impl MotorConst {
+    /// From the airframe (rotor 0's coefficients; the four rotors share one propeller type).
+    pub fn new(a: &Airframe) -> MotorConst {
+        MotorConst {
+            model: a.motor.model,
+            r_ohm: a.motor_circuit_resistance_ohm(),
+            l_h: a.motor.inductance_h,
+            kphi: a.motor.kphi_v_s_rad,
+            j: a.rotors[0].inertia_kg_m2,
+            d: a.rotors[0].torque_coeff,
+            f: a.motor.friction_n_m_s_rad,
+        }
+    }
+
+    /// Advance one motor by `h` [s] with motor voltage `u` [V] held over the step.
+    #[inline]
+    pub fn step(&self, s: &mut MotorState, u: f64, h: f64) {
+        let w = s.speed_rad_s;
+        match self.model {
+            MotorModel::Dc => {
+                let i = s.current_a;
+                // seed 000 electrical and mechanical equations
+                let f1 = (u - self.r_ohm * i - self.kphi * w) / self.l_h;
+                let f2 = (self.kphi * i - self.d * w * w - self.f * w) / self.j;
+                // A = I - h/2 J_f
+                let a00 = 1.0 + 0.5 * h * self.r_ohm / self.l_h;
+                let a01 = 0.5 * h * self.kphi / self.l_h;
+                let a10 = -0.5 * h * self.kphi / self.j;
+                let a11 = 1.0 + 0.5 * h * (2.0 * self.d * w + self.f) / self.j;
+                let det = a00 * a11 - a01 * a10;
+                let b0 = h * f1;
+                let b1 = h * f2;
+                let di = (a11 * b0 - a01 * b1) / det;
+                let dw = (a00 * b1 - a10 * b0) / det;
+                s.current_a = i + di;
+                s.speed_rad_s = (w + dw).max(0.0);
+            }
+            MotorModel::FirstOrder => {
+                // seed 002 (23): J w' = Kphi (u - Kphi w)/R - d w^2 - f w
+                let fw =
+                    (self.kphi * (u - self.kphi * w) / self.r_ohm - self.d * w * w - self.f * w)
+                        / self.j;
+                let jac =
+                    -(self.kphi * self.kphi / self.r_ohm + 2.0 * self.d * w + self.f) / self.j;
+                let dw = h * fw / (1.0 - 0.5 * h * jac);
+                s.speed_rad_s = (w + dw).max(0.0);
+                s.current_a = (u - self.kphi * s.speed_rad_s) / self.r_ohm;
+            }
+        }
+    }
+
+    /// [A] current of a motor that holds speed `w` in steady state.
+    #[inline]
+    pub fn steady_current_a(&self, w: f64) -> f64 {
+        (self.d * w * w + self.f * w) / self.kphi
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dc_motor_reaches_analytic_root_at_1khz() {
+        let a = Airframe::x650();
+        let c = MotorConst::new(&a);
+        let mut s = MotorState::default();
+        for _ in 0..3000 {
+            c.step(&mut s, 12.0, 1e-3);
+        }
+        let w = a.steady_rotor_speed_rad_s(12.0);
+        assert!(
+            (s.speed_rad_s - w).abs() < 1e-9 * w,
+            "{} vs {w}",
+            s.speed_rad_s
+        );
+    }
+
+    #[test]
+    fn first_order_matches_dc_steady_state() {
+        let mut a = Airframe::x650();
+        a.motor.model = MotorModel::FirstOrder;
+        let c = MotorConst::new(&a);
+        let mut s = MotorState::default();
+        for _ in 0..3000 {
+            c.step(&mut s, 12.0, 1e-3);
+        }
+        let w = a.steady_rotor_speed_rad_s(12.0);
+        assert!((s.speed_rad_s - w).abs() < 1e-9 * w);
+    }
+}

@@ -1,0 +1,405 @@
+//! The plant: one quadrotor in its environment, stepped at a fixed rate.
+//!
+//! One step is a fixed sequence of phases (STYLE.md):
+//! ESC → motors → battery → wind → rotor forces → rigid-body RK4 → ground → bookkeeping.
+//! Rotor speeds, rotor forces and wind are held constant over the step (zero-order hold,
+//! evaluated at the mid-step rotor speed); gravity, attitude, drag, gyroscopic and
+//! Euler terms are evaluated at every RK4 stage. Nothing here allocates.
+
+use super::airframe::Airframe;
+use super::battery::{BatteryConst, BatteryState, BatteryStatus};
+use super::environment::{air_density_kg_m3, Wind, WindConfig};
+use super::ground::GroundContact;
+use super::motor::{MotorConst, MotorState};
+use super::rigid_body::{air_velocity_frd, rk4_step, BodyConst, BodyLoad, BodyState};
+use super::rotor::{rotor_wrench, BladeConst, RotorWrench};
+use crate::{Quat, Vec3, GRAVITY_M_S2};
+
+/// How the plant is set up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantConfig {
+    /// Seed of every random process in the plant (gusts).
+    pub seed: u64,
+    /// Wind.
+    pub wind: WindConfig,
+    /// true: flat ground at z = 0 NED (the vehicle starts landed); false: free flight (openloop).
+    pub ground: bool,
+    /// [m] home altitude AMSL, sets the air density (ISA).
+    pub home_alt_amsl_m: f64,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        PlantConfig {
+            seed: 1,
+            wind: WindConfig::default(),
+            ground: true,
+            home_alt_amsl_m: 0.0,
+        }
+    }
+}
+
+/// How the rotors are driven this step.
+#[derive(Clone, Copy)]
+enum Drive<'a> {
+    Esc(&'a [f64; 4]),
+    Voltages(&'a [f64; 4]),
+    Speeds(&'a [f64; 4]),
+}
+
+/// One simulated quadrotor.
+#[derive(Clone, Debug)]
+pub struct Plant {
+    airframe: Airframe,
+    cfg: PlantConfig,
+    body_c: BodyConst,
+    blade: Option<BladeConst>,
+    motor_c: MotorConst,
+    batt_c: BatteryConst,
+    body: BodyState,
+    motors: [MotorState; 4],
+    batt: BatteryState,
+    wind: Wind,
+    wind_ned: Vec3,
+    contact: GroundContact,
+    wrench: RotorWrench,
+    accel_ned: Vec3,
+    time_s: f64,
+}
+
+#[inline]
+fn clean(x: f64, lo: f64, hi: f64) -> f64 {
+    if x.is_nan() {
+        0.0
+    } else {
+        x.clamp(lo, hi)
+    }
+}
+
+impl Plant {
+    /// A vehicle at rest, level, at the origin, battery full, rotors stopped; landed if
+    /// `cfg.ground`.
+    pub fn new(airframe: &Airframe, cfg: PlantConfig) -> Plant {
+        let rho = air_density_kg_m3(cfg.home_alt_amsl_m);
+        let body_c = BodyConst::new(
+            airframe.mass_kg,
+            airframe.inertia_kg_m2,
+            airframe.drag.linear_n_s_m,
+            airframe.drag.quadratic_cd_area_m2,
+            airframe.drag.rotational_n_m_s_rad,
+            rho,
+        );
+        let blade = airframe.propeller.blade_element.map(|be| {
+            BladeConst::new(
+                &be,
+                airframe.propeller.diameter_m,
+                airframe.rotors[0].thrust_coeff,
+                rho,
+            )
+        });
+        let batt_c = BatteryConst::new(airframe);
+        let mut batt = BatteryState::default();
+        batt.voltage_v = batt_c.ocv_v(&batt);
+        Plant {
+            airframe: airframe.clone(),
+            cfg,
+            body_c,
+            blade,
+            motor_c: MotorConst::new(airframe),
+            batt_c,
+            body: BodyState::default(),
+            motors: [MotorState::default(); 4],
+            batt,
+            wind: Wind::new(cfg.wind, cfg.seed),
+            wind_ned: cfg.wind.mean_ned_m_s,
+            contact: if cfg.ground {
+                GroundContact::OnGround
+            } else {
+                GroundContact::Airborne
+            },
+            wrench: RotorWrench::default(),
+            accel_ned: Vec3::zeros(),
+            time_s: 0.0,
+        }
+    }
+
+    /// Advance `dt_s` [s] with normalised ESC commands (0..1, clamped, NaN = 0): motor
+    /// voltage = command × battery voltage.
+    pub fn step(&mut self, esc_cmd: &[f64; 4], dt_s: f64) {
+        self.step_drive(Drive::Esc(esc_cmd), dt_s);
+    }
+
+    /// Open loop (seed 003): rotor speeds [rad/s] imposed directly, no motor lag, no
+    /// reaction torque from speed changes.
+    pub fn step_rotor_speeds(&mut self, w_rad_s: &[f64; 4], dt_s: f64) {
+        self.step_drive(Drive::Speeds(w_rad_s), dt_s);
+    }
+
+    /// Open loop (seed 000): motor voltages [V] imposed (e.g. 9, 9.1, 8.9, 9.2 V), driving
+    /// the motor model.
+    pub fn step_voltages(&mut self, u_v: &[f64; 4], dt_s: f64) {
+        self.step_drive(Drive::Voltages(u_v), dt_s);
+    }
+
+    fn step_drive(&mut self, drive: Drive, dt_s: f64) {
+        let dt = if dt_s.is_finite() && dt_s > 0.0 {
+            dt_s
+        } else {
+            return;
+        };
+        if let GroundContact::Crashed { .. } = self.contact {
+            self.motors = [MotorState::default(); 4];
+            self.wrench = RotorWrench::default();
+            self.accel_ned = Vec3::zeros();
+            self.batt_c.draw(&mut self.batt, self.batt_c.avionics_a, dt);
+            self.time_s += dt;
+            return;
+        }
+        // --- ESC and motors -------------------------------------------------------------
+        let w0 = self.rotor_speed_rad_s();
+        let v_batt = self.batt.voltage_v;
+        let mut i_batt = self.batt_c.avionics_a;
+        let mut w_dot = [0.0; 4];
+        match drive {
+            Drive::Esc(cmd) => {
+                for (k, m) in self.motors.iter_mut().enumerate() {
+                    let c = clean(cmd[k], 0.0, 1.0);
+                    let u = c * v_batt;
+                    let i_start = m.current_a;
+                    self.motor_c.step(m, u, dt);
+                    // ideal ESC: battery current = duty × motor current (mean over the step)
+                    i_batt += c * 0.5 * (i_start + m.current_a);
+                }
+            }
+            Drive::Voltages(u) => {
+                for (k, m) in self.motors.iter_mut().enumerate() {
+                    let uk = clean(u[k], 0.0, 1e3);
+                    let i_start = m.current_a;
+                    self.motor_c.step(m, uk, dt);
+                    i_batt += uk * 0.5 * (i_start + m.current_a) / v_batt.max(1e-3);
+                }
+            }
+            Drive::Speeds(w) => {
+                for (k, m) in self.motors.iter_mut().enumerate() {
+                    m.speed_rad_s = clean(w[k], 0.0, 1e5);
+                    m.current_a = self.motor_c.steady_current_a(m.speed_rad_s);
+                    let u = self.motor_c.kphi * m.speed_rad_s + self.motor_c.r_ohm * m.current_a;
+                    i_batt += u * m.current_a / v_batt.max(1e-3);
+                }
+            }
+        }
+        let w1 = self.rotor_speed_rad_s();
+        let mut w_mid = [0.0; 4];
+        for k in 0..4 {
+            w_mid[k] = 0.5 * (w0[k] + w1[k]);
+            if !matches!(drive, Drive::Speeds(_)) {
+                w_dot[k] = (w1[k] - w0[k]) / dt;
+            }
+        }
+        if let Drive::Speeds(_) = drive {
+            w_mid = w1;
+        }
+        // --- battery --------------------------------------------------------------------
+        self.batt_c.draw(&mut self.batt, i_batt, dt);
+        // --- wind -----------------------------------------------------------------------
+        self.wind_ned = self.wind.step(dt);
+        // --- rotor forces ---------------------------------------------------------------
+        let v_air = air_velocity_frd(&self.body, &self.wind_ned);
+        self.wrench = rotor_wrench(
+            &self.airframe.rotors,
+            self.blade.as_ref(),
+            &w_mid,
+            &w_dot,
+            &v_air,
+            &self.body.rate_frd_rad_s,
+        );
+        let load = BodyLoad {
+            force_frd_n: self.wrench.force_frd_n,
+            moment_frd_n_m: self.wrench.moment_frd_n_m,
+            rotor_momentum_frd: self.wrench.momentum_frd,
+            wind_ned_m_s: self.wind_ned,
+        };
+        // --- rigid body -----------------------------------------------------------------
+        let v_before = self.body.vel_ned_m_s;
+        self.body = rk4_step(&self.body_c, &load, &self.body, dt);
+        // --- ground ---------------------------------------------------------------------
+        if self.cfg.ground {
+            self.ground_phase();
+        }
+        self.accel_ned = (self.body.vel_ned_m_s - v_before) / dt;
+        self.time_s += dt;
+    }
+
+    /// Flat ground at z = 0: no sinking, no bounce; touchdown above the crash limits is a crash.
+    fn ground_phase(&mut self) {
+        let b = &mut self.body;
+        if b.pos_ned_m.z < 0.0 {
+            self.contact = GroundContact::Airborne;
+            return;
+        }
+        if self.contact == GroundContact::Airborne {
+            let impact = b.vel_ned_m_s.z;
+            let body_down = b.att.transform_vector(&Vec3::z());
+            let tilt = body_down.z.clamp(-1.0, 1.0).acos();
+            self.contact = if impact > self.airframe.ground.crash_speed_m_s
+                || tilt > self.airframe.ground.crash_tilt_rad
+            {
+                GroundContact::Crashed { impact_m_s: impact }
+            } else {
+                GroundContact::OnGround
+            };
+        }
+        // Resting: the gear holds the vehicle level at z = 0, friction holds it in place.
+        let (_, _, yaw) = b.att.euler_angles();
+        b.pos_ned_m.z = 0.0;
+        b.vel_ned_m_s = Vec3::zeros();
+        b.rate_frd_rad_s = Vec3::zeros();
+        if !matches!(self.contact, GroundContact::Crashed { .. }) {
+            b.att = Quat::from_euler_angles(0.0, 0.0, yaw);
+        } else {
+            self.motors = [MotorState::default(); 4];
+        }
+    }
+
+    /// The rigid-body state.
+    pub fn body(&self) -> &BodyState {
+        &self.body
+    }
+
+    /// Replace the rigid-body state (tests, scenario set-up). Contact becomes Airborne if
+    /// the vehicle is above the ground.
+    pub fn set_body(&mut self, state: BodyState) {
+        self.body = state;
+        if state.pos_ned_m.z < 0.0 || !self.cfg.ground {
+            self.contact = GroundContact::Airborne;
+        }
+    }
+
+    /// Set all rotor speeds [rad/s] (motor currents set to their steady values).
+    pub fn set_rotor_speeds(&mut self, w_rad_s: &[f64; 4]) {
+        for (m, w) in self.motors.iter_mut().zip(w_rad_s) {
+            m.speed_rad_s = clean(*w, 0.0, 1e5);
+            m.current_a = self.motor_c.steady_current_a(m.speed_rad_s);
+        }
+    }
+
+    /// [m/s²] kinematic acceleration over the last step, world NED.
+    pub fn accel_ned_m_s2(&self) -> Vec3 {
+        self.accel_ned
+    }
+
+    /// [m/s²] specific force (what an accelerometer measures), body FRD: `Rᵀ (a − g)`;
+    /// (0, 0, −g) at rest.
+    pub fn specific_force_frd_m_s2(&self) -> Vec3 {
+        self.body
+            .att
+            .inverse_transform_vector(&(self.accel_ned - Vec3::new(0.0, 0.0, GRAVITY_M_S2)))
+    }
+
+    /// [rad/s] rotor speeds, motor-output order.
+    pub fn rotor_speed_rad_s(&self) -> [f64; 4] {
+        [
+            self.motors[0].speed_rad_s,
+            self.motors[1].speed_rad_s,
+            self.motors[2].speed_rad_s,
+            self.motors[3].speed_rad_s,
+        ]
+    }
+
+    /// [A] motor currents, motor-output order.
+    pub fn motor_current_a(&self) -> [f64; 4] {
+        [
+            self.motors[0].current_a,
+            self.motors[1].current_a,
+            self.motors[2].current_a,
+            self.motors[3].current_a,
+        ]
+    }
+
+    /// Rotor force, moment and angular momentum applied during the last step (body FRD).
+    pub fn rotor_wrench(&self) -> &RotorWrench {
+        &self.wrench
+    }
+
+    /// [m/s] wind during the last step, world NED.
+    pub fn wind_ned_m_s(&self) -> Vec3 {
+        self.wind_ned
+    }
+
+    /// Battery monitor.
+    pub fn battery(&self) -> BatteryStatus {
+        self.batt_c.status(&self.batt)
+    }
+
+    /// Ground contact.
+    pub fn contact(&self) -> GroundContact {
+        self.contact
+    }
+
+    /// The airframe.
+    pub fn airframe(&self) -> &Airframe {
+        &self.airframe
+    }
+
+    /// The plant's configuration.
+    pub fn config(&self) -> &PlantConfig {
+        &self.cfg
+    }
+
+    /// [s] simulated time since `new`.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rests_on_ground_without_sinking_and_accelerometer_reads_minus_g() {
+        let a = Airframe::x650();
+        let mut p = Plant::new(&a, PlantConfig::default());
+        for _ in 0..2000 {
+            p.step(&[0.2; 4], 1e-3);
+        }
+        assert_eq!(p.contact(), GroundContact::OnGround);
+        assert_eq!(p.body().pos_ned_m, Vec3::zeros());
+        let f = p.specific_force_frd_m_s2();
+        assert!(
+            (f - Vec3::new(0.0, 0.0, -GRAVITY_M_S2)).norm() < 1e-12,
+            "{f}"
+        );
+    }
+
+    #[test]
+    fn takes_off_at_high_command_and_crashes_on_hard_touchdown() {
+        let a = Airframe::x650();
+        let mut p = Plant::new(&a, PlantConfig::default());
+        for _ in 0..1500 {
+            p.step(&[0.8; 4], 1e-3);
+        }
+        assert_eq!(p.contact(), GroundContact::Airborne);
+        assert!(p.body().pos_ned_m.z < -0.5);
+        // cut the motors: falls, hits faster than 3 m/s
+        for _ in 0..5000 {
+            p.step(&[0.0; 4], 1e-3);
+        }
+        match p.contact() {
+            GroundContact::Crashed { impact_m_s } => assert!(impact_m_s > 3.0),
+            c => panic!("{c:?}"),
+        }
+        assert_eq!(p.rotor_speed_rad_s(), [0.0; 4]);
+    }
+
+    #[test]
+    fn nan_command_is_zero() {
+        let a = Airframe::x650();
+        let mut p = Plant::new(&a, PlantConfig::default());
+        p.step(&[f64::NAN, 2.0, -1.0, 0.5], 1e-3);
+        let w = p.rotor_speed_rad_s();
+        assert_eq!(w[0], 0.0);
+        assert_eq!(w[2], 0.0);
+        assert!(w[1] > w[3] && w[3] > 0.0);
+    }
+}

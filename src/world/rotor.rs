@@ -1,0 +1,188 @@
+//! Rotor aerodynamics: thrust `k ω²` and drag torque `d ω²` (seed 000, seed 001 (4-21),
+//! (4-22)), optionally corrected for forward flight and axial inflow with the blade-element
+//! expressions of seed 002 (15)-(18).
+//!
+//! The blade-element option is *calibrated* so that at hover (μ = 0, λ = λ_h, the
+//! momentum-theory hover inflow) it gives exactly `k ω²` and `d ω²`; away from hover it
+//! scales them by the ratio of the seed 002 coefficients and adds the H-force (16) and
+//! the rolling moment (18). The induced inflow is held at its hover value λ_h (no Glauert
+//! iteration), the climb inflow is added to it.
+
+use super::airframe::{BladeElement, RotorGeometry};
+use crate::Vec3;
+
+/// Precomputed constants of the seed 002 blade-element model for one propeller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BladeConst {
+    /// [m] rotor radius R.
+    pub radius_m: f64,
+    /// seed 002 θ₀ [rad].
+    pub theta0: f64,
+    /// seed 002 θ_tw [rad].
+    pub theta_tw: f64,
+    /// seed 002 C̄_d / a.
+    pub cd_over_a: f64,
+    /// Hover inflow ratio λ_h = sqrt(C_T0 / 2) (momentum theory).
+    pub lambda_h: f64,
+    /// seed 002 (15) C_T/(σa) at hover.
+    pub ct_h: f64,
+    /// seed 002 (17) C_MQ/(σa) at hover.
+    pub cq_h: f64,
+}
+
+impl BladeConst {
+    /// Calibrate from the propeller, its thrust coefficient `k` [N/(rad/s)²] and the air
+    /// density `rho` [kg/m³]: `C_T0 = k / (ρ A R²)`.
+    pub fn new(be: &BladeElement, diameter_m: f64, k: f64, rho: f64) -> BladeConst {
+        let r = diameter_m / 2.0;
+        let area = std::f64::consts::PI * r * r;
+        let ct0 = k / (rho * area * r * r);
+        let lambda_h = (ct0 / 2.0).sqrt();
+        let cd_over_a = be.profile_drag_coeff / be.lift_slope_per_rad;
+        let (t0, tw) = (be.root_pitch_rad, be.twist_rad);
+        let ct_h = t0 / 6.0 - tw / 8.0 - lambda_h / 4.0;
+        let cq_h = cd_over_a / 8.0 + lambda_h * (t0 / 6.0 - tw / 8.0 - lambda_h / 4.0);
+        BladeConst {
+            radius_m: r,
+            theta0: t0,
+            theta_tw: tw,
+            cd_over_a,
+            lambda_h,
+            ct_h: ct_h.max(1e-6),
+            cq_h: cq_h.max(1e-9),
+        }
+    }
+}
+
+/// Force and moment of all rotors on the body, and the rotors' angular momentum.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RotorWrench {
+    /// [N] total rotor force, body FRD (thrust along -z, H-forces in the rotor plane).
+    pub force_frd_n: Vec3,
+    /// [N m] total rotor moment about the centre of mass, body FRD (r × F, drag torques,
+    /// rolling moments, reaction to rotor acceleration).
+    pub moment_frd_n_m: Vec3,
+    /// [kg m²/s] Σ h_i = Σ spin_i J_r ω_i ẑ, rotor angular momentum relative to the body, FRD.
+    pub momentum_frd: Vec3,
+}
+
+/// Wrench of the four rotors at speeds `w` [rad/s], with rotor accelerations `w_dot`
+/// [rad/s²] (reaction torque, seed 002 (22) `J_r Ω̇_r`), body air-relative velocity
+/// `v_air_frd` [m/s] and body rate `rate_frd` [rad/s] (for the hub velocities).
+pub fn rotor_wrench(
+    rotors: &[RotorGeometry; 4],
+    blade: Option<&BladeConst>,
+    w: &[f64; 4],
+    w_dot: &[f64; 4],
+    v_air_frd: &Vec3,
+    rate_frd: &Vec3,
+) -> RotorWrench {
+    let mut out = RotorWrench::default();
+    for i in 0..4 {
+        let r = &rotors[i];
+        let wi = w[i];
+        let kw2 = r.thrust_coeff * wi * wi;
+        let dw2 = r.torque_coeff * wi * wi;
+        // seed 000 / seed 001 (4-21): T = k w^2 along -z FRD; Q = d w^2.
+        let mut f = Vec3::new(0.0, 0.0, -kw2);
+        // Reaction of the drag torque on the body: -spin d w^2 about +z FRD (seed 001 (4-17)).
+        let mut m_local = Vec3::new(0.0, 0.0, -r.spin * dw2);
+        if let Some(b) = blade {
+            let omega_r = wi * b.radius_m;
+            if omega_r > 1.0 {
+                // Hub velocity relative to the air, body FRD.
+                let v_hub = v_air_frd + rate_frd.cross(&r.position_frd_m);
+                let v_ip = (v_hub.x * v_hub.x + v_hub.y * v_hub.y).sqrt();
+                let mu = v_ip / omega_r; // advance ratio
+                                         // inflow ratio: hover induced inflow + climb inflow (air through the disc downwards)
+                let lambda = b.lambda_h - v_hub.z / omega_r;
+                let (t0, tw) = (b.theta0, b.theta_tw);
+                let mu2 = mu * mu;
+                // seed 002 (15)
+                let ct = (1.0 / 6.0 + mu2 / 4.0) * t0 - (1.0 + mu2) * tw / 8.0 - lambda / 4.0;
+                // seed 002 (16)
+                let ch = mu * b.cd_over_a / 4.0 + 0.25 * lambda * mu * (t0 - 0.5 * tw);
+                // seed 002 (17)
+                let cq =
+                    (1.0 + mu2) * b.cd_over_a / 8.0 + lambda * (t0 / 6.0 - tw / 8.0 - lambda / 4.0);
+                // seed 002 (18)
+                let cr = mu * (t0 / 6.0 - tw / 8.0 - lambda / 8.0);
+                let thrust = kw2 * (ct / b.ct_h).max(0.0);
+                let torque = dw2 * (cq / b.cq_h).max(0.0);
+                let h = kw2 * ch / b.ct_h;
+                let m_roll = kw2 * b.radius_m * cr / b.ct_h;
+                f.z = -thrust;
+                m_local.z = -r.spin * torque;
+                if v_ip > 1e-9 {
+                    let ux = v_hub.x / v_ip;
+                    let uy = v_hub.y / v_ip;
+                    // H-force opposes the in-plane motion of the hub.
+                    f.x = -h * ux;
+                    f.y = -h * uy;
+                    // Advancing blade lifts more: moment about the direction of motion,
+                    // sign by spin (CW rotor moving forward rolls right).
+                    m_local.x += r.spin * m_roll * ux;
+                    m_local.y += r.spin * m_roll * uy;
+                }
+            }
+        }
+        out.force_frd_n += f;
+        out.moment_frd_n_m += r.position_frd_m.cross(&f) + m_local;
+        // Reaction to the rotor's angular acceleration: -spin J w_dot about +z.
+        out.moment_frd_n_m.z -= r.spin * r.inertia_kg_m2 * w_dot[i];
+        out.momentum_frd.z += r.spin * r.inertia_kg_m2 * wi;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::airframe::Airframe;
+
+    #[test]
+    fn blade_element_reproduces_hover_coefficients() {
+        let a = Airframe::x650();
+        let be = a.propeller.blade_element.unwrap();
+        let bc = BladeConst::new(&be, a.propeller.diameter_m, a.rotors[0].thrust_coeff, 1.225);
+        let w = [700.0; 4];
+        let zero = Vec3::zeros();
+        let plain = rotor_wrench(&a.rotors, None, &w, &[0.0; 4], &zero, &zero);
+        let bem = rotor_wrench(&a.rotors, Some(&bc), &w, &[0.0; 4], &zero, &zero);
+        assert!((plain.force_frd_n - bem.force_frd_n).norm() < 1e-12);
+        assert!((plain.moment_frd_n_m - bem.moment_frd_n_m).norm() < 1e-12);
+        // climbing at 2 m/s reduces thrust, forward flight makes a backward H-force
+        let climb = rotor_wrench(
+            &a.rotors,
+            Some(&bc),
+            &w,
+            &[0.0; 4],
+            &Vec3::new(0.0, 0.0, -2.0),
+            &zero,
+        );
+        assert!(climb.force_frd_n.z > plain.force_frd_n.z);
+        let fwd = rotor_wrench(
+            &a.rotors,
+            Some(&bc),
+            &w,
+            &[0.0; 4],
+            &Vec3::new(10.0, 0.0, 0.0),
+            &zero,
+        );
+        assert!(fwd.force_frd_n.x < 0.0);
+        // symmetric counter-rotating pairs: rolling moments cancel
+        assert!(fwd.moment_frd_n_m.x.abs() < 1e-9, "{}", fwd.moment_frd_n_m);
+    }
+
+    #[test]
+    fn yaw_reaction_sign() {
+        let a = Airframe::x650();
+        // Only rotor 1 (CCW, spin -1) turning: body yaw torque +d w^2 (yaws right).
+        let w = [1000.0, 0.0, 0.0, 0.0];
+        let z = Vec3::zeros();
+        let m = rotor_wrench(&a.rotors, None, &w, &[0.0; 4], &z, &z).moment_frd_n_m;
+        assert!((m.z - a.rotors[0].torque_coeff * 1e6).abs() < 1e-12);
+        // front-right thrust: roll left (-x), pitch up (+y)
+        assert!(m.x < 0.0 && m.y > 0.0);
+    }
+}

@@ -1,0 +1,1 @@
+//! Simulated sensors (IMU, GPS, barometer, magnetometer): written by the control helper.
