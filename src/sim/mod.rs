@@ -11,5 +11,6 @@ pub mod bench;
 pub mod clock;
 pub mod config;
 pub mod fly;
+pub mod openloop;
 pub mod runner;
 pub mod vehicle;
