@@ -1,0 +1,274 @@
+//! Control allocation: torque + collective thrust → per-rotor thrust → ESC command.
+//!
+//! The allocation matrix is derived from the rotor geometry: a rotor at `r` (body FRD)
+//! producing thrust `T` along −z gives the moment `r × (0, 0, −T)` = (−r_y·T, r_x·T, 0)
+//! (seed 001 (4-20)) and the drag reaction `−spin·(k_q/k_t)·T` about z (seed 002 (18)).
+//! The mixer is its Moore-Penrose pseudo-inverse. Desaturation keeps roll/pitch first,
+//! then collective thrust, then yaw.
+
+use crate::Vec3;
+use nalgebra::{Matrix4, Vector4};
+
+/// One rotor as the mixer needs it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RotorLayout {
+    /// [m] hub position, body FRD, about the centre of mass.
+    pub position_frd_m: Vec3,
+    /// +1 = clockwise seen from above, −1 = counter-clockwise.
+    pub spin: f64,
+    /// [N/(rad/s)²] thrust coefficient k_t (T = k_t ω²).
+    pub thrust_coeff: f64,
+    /// [N·m/(rad/s)²] drag-torque coefficient k_q (Q = k_q ω²).
+    pub torque_coeff: f64,
+}
+
+/// The allocation and its limits, computed once per airframe.
+#[derive(Clone, Debug)]
+pub struct Mixer {
+    /// Rotor thrust [N] per (τx, τy, τz [N·m], collective thrust [N]).
+    mix: Matrix4<f64>,
+    /// [N] per rotor at full ESC command.
+    thrust_max_n: [f64; 4],
+}
+
+/// Result of one allocation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MixerOutput {
+    /// ESC commands 0..1.
+    pub motor_cmd: [f64; 4],
+    /// [N] rotor thrusts actually allocated.
+    pub rotor_thrust_n: [f64; 4],
+    /// Roll/pitch torque could not be met in full.
+    pub saturated_rp: bool,
+    /// Yaw torque could not be met in full.
+    pub saturated_yaw: bool,
+    /// Collective thrust was moved to fit roll/pitch.
+    pub thrust_changed: bool,
+}
+
+impl Mixer {
+    /// Allocation for `rotors`, each reaching `max_rotor_speed_rad_s` at full command.
+    pub fn new(rotors: &[RotorLayout; 4], max_rotor_speed_rad_s: f64) -> Self {
+        let mut b = Matrix4::zeros();
+        let mut thrust_max_n = [0.0; 4];
+        for (i, r) in rotors.iter().enumerate() {
+            let ratio = if r.thrust_coeff > 0.0 {
+                r.torque_coeff / r.thrust_coeff
+            } else {
+                0.0
+            };
+            b[(0, i)] = -r.position_frd_m.y;
+            b[(1, i)] = r.position_frd_m.x;
+            b[(2, i)] = -r.spin * ratio;
+            b[(3, i)] = 1.0;
+            thrust_max_n[i] = r.thrust_coeff * max_rotor_speed_rad_s * max_rotor_speed_rad_s;
+        }
+        let mix = b.pseudo_inverse(1e-12).unwrap_or_else(|_| Matrix4::zeros());
+        Self { mix, thrust_max_n }
+    }
+
+    /// [N] total thrust at full command.
+    pub fn thrust_max_total_n(&self) -> f64 {
+        self.thrust_max_n.iter().sum()
+    }
+
+    /// The mixing matrix (rotor thrust per torque/thrust component).
+    pub fn matrix(&self) -> &Matrix4<f64> {
+        &self.mix
+    }
+
+    /// Allocate `torque_frd_nm` and `thrust_n` (collective, upward along −z).
+    pub fn mix(&self, torque_frd_nm: &Vec3, thrust_n: f64) -> MixerOutput {
+        let col = |j: usize| {
+            Vector4::new(
+                self.mix[(0, j)],
+                self.mix[(1, j)],
+                self.mix[(2, j)],
+                self.mix[(3, j)],
+            )
+        };
+        let rp = col(0) * torque_frd_nm.x + col(1) * torque_frd_nm.y;
+        let yaw = col(2) * torque_frd_nm.z;
+        let thr = col(3);
+        let tmax = Vector4::from(self.thrust_max_n);
+        let (mut out, mut saturated_rp, mut thrust_changed) = (rp + thr * thrust_n, false, false);
+        // 1. roll/pitch: if the spread does not fit, scale it down around the middle.
+        let spread = max4(&rp) - min4(&rp);
+        let room = min4(&tmax);
+        if spread > room {
+            saturated_rp = true;
+            out = rp * (room / spread) + thr * thrust_n;
+        }
+        // 2. move collective thrust so that every rotor is within [0, max].
+        let shift = fit_shift(&out, &thr, &tmax);
+        if shift != 0.0 {
+            out += thr * shift;
+            thrust_changed = true;
+        }
+        // 3. yaw with what is left: largest k ≤ 1 keeping every rotor within limits.
+        let mut k: f64 = 1.0;
+        for i in 0..4 {
+            let y = yaw[i];
+            if y > 0.0 {
+                k = k.min((tmax[i] - out[i]).max(0.0) / y);
+            } else if y < 0.0 {
+                k = k.min((out[i]).max(0.0) / -y);
+            }
+        }
+        let saturated_yaw = k < 1.0;
+        out += yaw * k;
+        let mut motor_cmd = [0.0; 4];
+        let mut rotor_thrust_n = [0.0; 4];
+        for i in 0..4 {
+            let t = if out[i].is_finite() {
+                out[i].clamp(0.0, tmax[i])
+            } else {
+                0.0
+            };
+            rotor_thrust_n[i] = t;
+            // Thrust ∝ ω² and ω ∝ command (seed 002 (15), (23)): command = √(T/T_max).
+            motor_cmd[i] = if tmax[i] > 0.0 {
+                (t / tmax[i]).sqrt()
+            } else {
+                0.0
+            };
+        }
+        MixerOutput {
+            motor_cmd,
+            rotor_thrust_n,
+            saturated_rp,
+            saturated_yaw,
+            thrust_changed,
+        }
+    }
+}
+
+/// Smallest-magnitude `s` such that `out + thr·s` lies in [0, tmax] where possible.
+fn fit_shift(out: &Vector4<f64>, thr: &Vector4<f64>, tmax: &Vector4<f64>) -> f64 {
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for i in 0..4 {
+        if thr[i] > 0.0 {
+            lo = lo.max(-out[i] / thr[i]);
+            hi = hi.min((tmax[i] - out[i]) / thr[i]);
+        }
+    }
+    if lo > hi {
+        // Cannot fit: centre it.
+        return 0.5 * (lo + hi);
+    }
+    if lo > 0.0 {
+        lo
+    } else if hi < 0.0 {
+        hi
+    } else {
+        0.0
+    }
+}
+
+fn max4(v: &Vector4<f64>) -> f64 {
+    v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn min4(v: &Vector4<f64>) -> f64 {
+    v.iter().cloned().fold(f64::INFINITY, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// PX4 quad X: 1 front-right CCW, 2 rear-left CCW, 3 front-left CW, 4 rear-right CW.
+    pub(crate) fn quad_x() -> [RotorLayout; 4] {
+        let a = 0.3;
+        let mk = |x: f64, y: f64, spin: f64| RotorLayout {
+            position_frd_m: Vec3::new(x, y, 0.0),
+            spin,
+            thrust_coeff: 1e-5,
+            torque_coeff: 1e-7,
+        };
+        [
+            mk(a, a, -1.0),
+            mk(-a, -a, -1.0),
+            mk(a, -a, 1.0),
+            mk(-a, a, 1.0),
+        ]
+    }
+
+    fn mixer() -> Mixer {
+        Mixer::new(&quad_x(), 1000.0) // 10 N per rotor
+    }
+
+    #[test]
+    fn pure_thrust_is_shared_equally() {
+        let o = mixer().mix(&Vec3::zeros(), 20.0);
+        for t in o.rotor_thrust_n {
+            assert!((t - 5.0).abs() < 1e-9);
+        }
+        assert!((o.motor_cmd[0] - 0.5f64.sqrt()).abs() < 1e-9);
+        assert!(!o.saturated_rp && !o.saturated_yaw);
+    }
+
+    #[test]
+    fn torques_have_the_right_signs() {
+        let m = mixer();
+        // Positive roll (right side down): left rotors (y < 0: 2, 3) push more.
+        let o = m.mix(&Vec3::new(0.5, 0.0, 0.0), 20.0);
+        assert!(
+            o.rotor_thrust_n[1] > o.rotor_thrust_n[0] && o.rotor_thrust_n[2] > o.rotor_thrust_n[3]
+        );
+        // Positive pitch (nose up): front rotors (1, 3) push more.
+        let o = m.mix(&Vec3::new(0.0, 0.5, 0.0), 20.0);
+        assert!(
+            o.rotor_thrust_n[0] > o.rotor_thrust_n[1] && o.rotor_thrust_n[2] > o.rotor_thrust_n[3]
+        );
+        // Positive yaw (clockwise from above): CCW rotors (1, 2) react clockwise.
+        let o = m.mix(&Vec3::new(0.0, 0.0, 0.01), 20.0);
+        assert!(o.rotor_thrust_n[0] > o.rotor_thrust_n[2]);
+        // The allocation reproduces the torque exactly when unsaturated.
+        let tau = Vec3::new(0.3, -0.2, 0.005);
+        let o = m.mix(&tau, 20.0);
+        let r = quad_x();
+        let mut back = Vec3::zeros();
+        for (ri, t) in r.iter().zip(o.rotor_thrust_n) {
+            back += Vec3::new(
+                -ri.position_frd_m.y * t,
+                ri.position_frd_m.x * t,
+                -ri.spin * 0.01 * t,
+            );
+        }
+        assert!((back - tau).norm() < 1e-9, "{back:?}");
+    }
+
+    #[test]
+    fn desaturation_keeps_roll_and_drops_yaw_first() {
+        let m = mixer();
+        // Near full thrust a roll demand lowers the collective instead of being clipped.
+        let o = m.mix(&Vec3::new(1.0, 0.0, 0.0), 39.0);
+        let sum: f64 = o.rotor_thrust_n.iter().sum();
+        assert!(sum < 39.0 && o.thrust_changed && !o.saturated_rp);
+        let roll: f64 = (0..4)
+            .map(|i| -quad_x()[i].position_frd_m.y * o.rotor_thrust_n[i])
+            .sum();
+        assert!((roll - 1.0).abs() < 1e-9);
+        // A huge yaw demand is scaled, roll stays.
+        let o = m.mix(&Vec3::new(1.0, 0.0, 10.0), 20.0);
+        assert!(o.saturated_yaw);
+        let roll: f64 = (0..4)
+            .map(|i| -quad_x()[i].position_frd_m.y * o.rotor_thrust_n[i])
+            .sum();
+        assert!((roll - 1.0).abs() < 1e-9);
+        // An impossible roll demand is scaled and flagged; outputs stay in range.
+        let o = m.mix(&Vec3::new(100.0, 0.0, 0.0), 20.0);
+        assert!(o.saturated_rp);
+        assert!(o.motor_cmd.iter().all(|c| (0.0..=1.0).contains(c)));
+    }
+
+    #[test]
+    fn non_finite_demand_gives_finite_commands() {
+        let o = mixer().mix(&Vec3::new(f64::NAN, f64::INFINITY, 0.0), f64::NAN);
+        assert!(o
+            .motor_cmd
+            .iter()
+            .all(|c| c.is_finite() && (0.0..=1.0).contains(c)));
+    }
+}
