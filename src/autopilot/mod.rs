@@ -10,6 +10,7 @@ pub mod api;
 pub mod command;
 pub mod control;
 pub mod estimate;
+pub mod estimator;
 pub mod mission;
 pub mod navigator;
 pub mod params;

@@ -13,6 +13,7 @@
 //! simulated time (`MC_ATT_RATE_HZ`, `MPC_RATE_HZ`; the rate loop runs every call).
 
 pub mod attitude;
+pub mod closed_loop;
 pub mod guidance;
 pub mod mixer;
 pub mod params;
@@ -27,6 +28,7 @@ pub use task::{FlightTask, StickMode};
 
 use crate::autopilot::params::ParamStore;
 use crate::autopilot::StateEstimate;
+use crate::world::Airframe;
 use crate::{Mat3, Quat, Vec3, GRAVITY_M_S2};
 use guidance::{Demand, Guidance, YawDemand};
 use mixer::{Mixer, RotorLayout};
@@ -130,7 +132,31 @@ pub struct Controller {
     shutdown: bool,
 }
 
+impl VehicleModel {
+    /// What the controller needs from an airframe.
+    pub fn from_airframe(a: &Airframe) -> Self {
+        let r = |i: usize| RotorLayout {
+            position_frd_m: a.rotors[i].position_frd_m,
+            spin: a.rotors[i].spin,
+            thrust_coeff: a.rotors[i].thrust_coeff,
+            torque_coeff: a.rotors[i].torque_coeff,
+        };
+        Self {
+            mass_kg: a.mass_kg,
+            inertia_kg_m2: a.inertia_kg_m2,
+            rotors: [r(0), r(1), r(2), r(3)],
+            max_rotor_speed_rad_s: a.max_rotor_speed_rad_s,
+        }
+    }
+}
+
 impl Controller {
+    /// Controller for `airframe`: mixer = pseudo-inverse of the allocation derived from
+    /// its rotor geometry, hover thrust from its mass; gains from `params`.
+    pub fn new(airframe: &Airframe, params: &ParamStore) -> Self {
+        Self::with_model(VehicleModel::from_airframe(airframe), params)
+    }
+
     /// Controller for `model` with the gains in `params`.
     pub fn with_model(model: VehicleModel, params: &ParamStore) -> Self {
         let mixer = Mixer::new(&model.rotors, model.max_rotor_speed_rad_s);

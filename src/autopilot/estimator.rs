@@ -1,0 +1,145 @@
+//! State estimator: a GPS-aided complementary filter.
+//!
+//! * Attitude: the gyro is integrated every IMU sample (q̇ = ½ q ⊗ ω, seed 001 (5-4));
+//!   tilt is corrected from the GPS velocity innovation (an attitude error δ makes the
+//!   strapdown acceleration wrong by δ × f, so f × Δv points back along −δ; this works
+//!   while accelerating, unlike a plain gravity-vector correction), heading from the
+//!   magnetometer against the reference field.
+//! * Velocity and position: strapdown integration of the accelerometer rotated to NED
+//!   plus gravity between GPS fixes (10 Hz), pulled towards each fix with fixed gains;
+//!   the barometer trims the height at 50 Hz.
+//!
+//! Until the first 3D fix the position is dead-reckoned from the start point.
+
+use crate::autopilot::StateEstimate;
+use crate::world::sensors::{mag_reference_ned, SensorSample};
+use crate::{Quat, Vec3, GRAVITY_M_S2};
+
+/// Fraction of the GPS position innovation applied per fix.
+const K_GPS_POS: f64 = 0.35;
+/// Fraction of the GPS velocity innovation applied per fix.
+const K_GPS_VEL: f64 = 0.5;
+/// Position innovation fed into velocity per fix [1/s].
+const K_GPS_POS_TO_VEL: f64 = 0.8;
+/// Tilt correction gain per fix (fraction of the observed tilt error).
+const K_TILT: f64 = 0.3;
+/// [1/s] heading correction gain from the magnetometer.
+const K_MAG: f64 = 0.5;
+/// Fraction of the baro height innovation applied per baro sample.
+const K_BARO: f64 = 0.01;
+/// [Hz] cut-off of the acceleration output filter.
+const ACCEL_CUTOFF_HZ: f64 = 30.0;
+
+/// The estimator of one vehicle.
+#[derive(Clone, Debug)]
+pub struct Estimator {
+    est: StateEstimate,
+    last_us: Option<u64>,
+    /// Velocity at the previous GPS fix and the sum of Δv predicted since (for the tilt
+    /// innovation).
+    mag_ref_ned: Vec3,
+    fixed: bool,
+}
+
+impl Default for Estimator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Estimator {
+    /// A new estimator; it initialises itself from the first sample.
+    pub fn new() -> Self {
+        Self { est: StateEstimate::default(), last_us: None, mag_ref_ned: mag_reference_ned(), fixed: false }
+    }
+
+    /// The latest estimate.
+    pub fn estimate(&self) -> &StateEstimate {
+        &self.est
+    }
+
+    /// Fold in one sensor sample and return the new estimate.
+    pub fn update(&mut self, s: &SensorSample) -> StateEstimate {
+        let valid = s.gyro_frd_rad_s.iter().chain(s.accel_frd_m_s2.iter()).chain(s.mag_frd.iter()).all(|v| v.is_finite());
+        if !valid {
+            self.est.time_us = s.time_us;
+            return self.est;
+        }
+        let Some(last) = self.last_us else {
+            self.init(s);
+            return self.est;
+        };
+        let dt = s.time_us.saturating_sub(last) as f64 * 1e-6;
+        self.last_us = Some(s.time_us);
+        let e = &mut self.est;
+        // Attitude propagation: body rate integrated on the right.
+        let w = s.gyro_frd_rad_s;
+        e.att = e.att * Quat::from_scaled_axis(w * dt);
+        e.rate_frd_rad_s = w;
+        // Strapdown: a = R·f + g (seed 001 (4-19)).
+        let f_ned = e.att * s.accel_frd_m_s2;
+        let a = f_ned + Vec3::new(0.0, 0.0, GRAVITY_M_S2);
+        e.pos_ned_m += e.vel_ned_m_s * dt + a * (0.5 * dt * dt);
+        e.vel_ned_m_s += a * dt;
+        let k_a = dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * ACCEL_CUTOFF_HZ));
+        e.accel_ned_m_s2 += (a - e.accel_ned_m_s2) * k_a;
+        // Heading from the magnetometer: compare horizontal projections.
+        let m_ned = e.att * s.mag_frd;
+        let (mh, rh) = (Vec3::new(m_ned.x, m_ned.y, 0.0), Vec3::new(self.mag_ref_ned.x, self.mag_ref_ned.y, 0.0));
+        if mh.norm() > 0.1 && rh.norm() > 0.1 {
+            let err = mh.normalize().cross(&rh.normalize()).z;
+            e.att = Quat::from_scaled_axis(Vec3::new(0.0, 0.0, K_MAG * err * dt)) * e.att;
+        }
+        if let Some(g) = s.gps.filter(|g| g.fix && g.pos_ned_m.iter().chain(g.vel_ned_m_s.iter()).all(|v| v.is_finite())) {
+            if !self.fixed {
+                self.fixed = true;
+                e.pos_ned_m = g.pos_ned_m;
+                e.vel_ned_m_s = g.vel_ned_m_s;
+            } else {
+                let dv = g.vel_ned_m_s - e.vel_ned_m_s;
+                let dp = g.pos_ned_m - e.pos_ned_m;
+                // Tilt: δθ ≈ (f × Δv) / (|f|²·T) with T the time since the last fix.
+                let f2 = f_ned.norm_squared();
+                if f2 > 1.0 {
+                    let t_fix = 0.1;
+                    let mut corr = f_ned.cross(&dv) / (f2 * t_fix) * K_TILT;
+                    corr.z = 0.0; // heading is the magnetometer's job
+                    let c = corr.norm();
+                    if c > 0.05 {
+                        corr *= 0.05 / c;
+                    }
+                    e.att = Quat::from_scaled_axis(corr) * e.att;
+                }
+                e.vel_ned_m_s += dv * K_GPS_VEL + dp * (K_GPS_POS_TO_VEL * 0.1);
+                e.pos_ned_m += dp * K_GPS_POS;
+            }
+            e.gps_fix = true;
+        }
+        if s.baro_fresh && s.baro_alt_m.is_finite() {
+            let dz = -s.baro_alt_m - e.pos_ned_m.z;
+            e.pos_ned_m.z += dz * K_BARO;
+        }
+        e.att = Quat::new_normalize(e.att.into_inner());
+        e.time_us = s.time_us;
+        self.est
+    }
+
+    /// Level and heading from the first accelerometer and magnetometer readings.
+    fn init(&mut self, s: &SensorSample) {
+        self.last_us = Some(s.time_us);
+        let f = s.accel_frd_m_s2;
+        let (roll, pitch) = if f.norm() > 1.0 {
+            ((-f.y).atan2(-f.z), f.x.atan2((f.y * f.y + f.z * f.z).sqrt()))
+        } else {
+            (0.0, 0.0)
+        };
+        let tilt = Quat::from_euler_angles(roll, pitch, 0.0);
+        let m = tilt * s.mag_frd;
+        let yaw_mag = m.y.atan2(m.x);
+        let yaw_ref = self.mag_ref_ned.y.atan2(self.mag_ref_ned.x);
+        let yaw = -(yaw_mag - yaw_ref);
+        self.est.att = Quat::from_euler_angles(roll, pitch, yaw);
+        self.est.rate_frd_rad_s = s.gyro_frd_rad_s;
+        self.est.time_us = s.time_us;
+    }
+}
