@@ -39,6 +39,8 @@ pub struct Estimator {
     /// innovation).
     mag_ref_ned: Vec3,
     fixed: bool,
+    /// [m] NED z of the barometer's zero (set at the first GPS fix).
+    baro_zero_z_m: Option<f64>,
 }
 
 impl Default for Estimator {
@@ -50,7 +52,7 @@ impl Default for Estimator {
 impl Estimator {
     /// A new estimator; it initialises itself from the first sample.
     pub fn new() -> Self {
-        Self { est: StateEstimate::default(), last_us: None, mag_ref_ned: mag_reference_ned(), fixed: false }
+        Self { est: StateEstimate::default(), last_us: None, mag_ref_ned: mag_reference_ned(), fixed: false, baro_zero_z_m: None }
     }
 
     /// The latest estimate.
@@ -65,11 +67,13 @@ impl Estimator {
             self.est.time_us = s.time_us;
             return self.est;
         }
-        let Some(last) = self.last_us else {
-            self.init(s);
-            return self.est;
+        let dt = match self.last_us {
+            None => {
+                self.init(s);
+                0.0
+            }
+            Some(last) => s.time_us.saturating_sub(last) as f64 * 1e-6,
         };
-        let dt = s.time_us.saturating_sub(last) as f64 * 1e-6;
         self.last_us = Some(s.time_us);
         let e = &mut self.est;
         // Attitude propagation: body rate integrated on the right.
@@ -95,6 +99,7 @@ impl Estimator {
                 self.fixed = true;
                 e.pos_ned_m = g.pos_ned_m;
                 e.vel_ned_m_s = g.vel_ned_m_s;
+                self.baro_zero_z_m = Some(g.pos_ned_m.z + s.baro_alt_m);
             } else {
                 let dv = g.vel_ned_m_s - e.vel_ned_m_s;
                 let dp = g.pos_ned_m - e.pos_ned_m;
@@ -115,8 +120,8 @@ impl Estimator {
             }
             e.gps_fix = true;
         }
-        if s.baro_fresh && s.baro_alt_m.is_finite() {
-            let dz = -s.baro_alt_m - e.pos_ned_m.z;
+        if let Some(z0) = self.baro_zero_z_m.filter(|_| s.baro_fresh && s.baro_alt_m.is_finite()) {
+            let dz = z0 - s.baro_alt_m - e.pos_ned_m.z;
             e.pos_ned_m.z += dz * K_BARO;
         }
         e.att = Quat::new_normalize(e.att.into_inner());

@@ -19,6 +19,7 @@ pub mod mixer;
 pub mod params;
 pub mod position;
 pub mod rate;
+pub mod scenarios;
 pub mod task;
 pub mod velocity;
 
@@ -122,6 +123,8 @@ pub struct Controller {
     rates_direct: bool,
     thrust_n: f64,
     vel_sp: Option<Vec3>,
+    /// Horizontal velocity setpoint of the previous position tick (slew limit memory).
+    vel_sp_prev: Option<Vec3>,
     thrust_limited: bool,
     flags: RateFlags,
     landed: bool,
@@ -181,6 +184,7 @@ impl Controller {
             rates_direct: false,
             thrust_n: 0.0,
             vel_sp: None,
+            vel_sp_prev: None,
             thrust_limited: false,
             flags: RateFlags {
                 landed: true,
@@ -224,6 +228,7 @@ impl Controller {
         self.rates_direct = false;
         self.thrust_n = 0.0;
         self.vel_sp = None;
+        self.vel_sp_prev = None;
         self.thrust_limited = false;
         self.flags = RateFlags {
             landed: true,
@@ -308,13 +313,17 @@ impl Controller {
             let freeze = self.landed;
             self.rates_direct = false;
             self.vel_sp = None;
+            let prev_v = self.vel_sp_prev.take();
             self.thrust_limited = false;
             match demand {
                 Demand::Idle => {
                     self.thrust_n = 0.0;
                 }
                 Demand::PosVel(sp) => {
-                    let v_sp = position::velocity_setpoint(&g, &sp, &est.pos_ned_m);
+                    let v_raw = position::velocity_setpoint(&g, &sp, &est.pos_ned_m);
+                    let prev = prev_v.or(Some(est.vel_ned_m_s));
+                    let v_sp = position::slew_xy(prev, v_raw, g.acc_hor_max_m_s2, dt_pos);
+                    self.vel_sp_prev = Some(v_sp);
                     let t = self.vel.update(
                         &g,
                         &self.limits,

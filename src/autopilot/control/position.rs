@@ -77,6 +77,20 @@ pub fn velocity_setpoint(g: &Gains, sp: &PosVelSetpoint, pos_ned_m: &Vec3) -> Ve
     v
 }
 
+/// Limit how fast the horizontal velocity setpoint changes: |Δv_xy| ≤ `acc_max`·`dt_s`
+/// from `prev` (none = no limit). The vertical component is passed through.
+pub fn slew_xy(prev: Option<Vec3>, new: Vec3, acc_max_m_s2: f64, dt_s: f64) -> Vec3 {
+    let Some(p) = prev else { return new };
+    let d = nalgebra::Vector2::new(new.x - p.x, new.y - p.y);
+    let lim = acc_max_m_s2.max(0.0) * dt_s.max(0.0);
+    let n = d.norm();
+    if n > lim && n > 0.0 {
+        Vec3::new(p.x + d.x * lim / n, p.y + d.y * lim / n, new.z)
+    } else {
+        new
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,5 +106,8 @@ mod tests {
         let v = velocity_setpoint(&g, &far, &Vec3::zeros());
         assert!(((v.x * v.x + v.y * v.y).sqrt() - g.xy_vel_max_m_s).abs() < 1e-9);
         assert_eq!(v.z, g.z_vel_max_dn_m_s);
+        let s = slew_xy(Some(Vec3::zeros()), Vec3::new(3.0, 4.0, 1.0), 5.0, 0.1);
+        assert!((s - Vec3::new(0.3, 0.4, 1.0)).norm() < 1e-12);
+        assert_eq!(slew_xy(None, Vec3::new(3.0, 4.0, 1.0), 5.0, 0.1), Vec3::new(3.0, 4.0, 1.0));
     }
 }
