@@ -11,6 +11,7 @@ pub mod command;
 pub mod commander;
 pub mod control;
 pub mod estimate;
+pub mod estimator;
 pub mod mission;
 pub mod navigator;
 pub mod params;
