@@ -188,8 +188,64 @@ fn cmd_airframe_show(_name: &str, _json: bool) -> ExitCode {
     fail("airframe show: not built yet")
 }
 
-fn cmd_mission_check(_file: &std::path::Path, _write: Option<PathBuf>) -> ExitCode {
-    fail("mission check: not built yet")
+fn cmd_mission_check(file: &std::path::Path, write: Option<PathBuf>) -> ExitCode {
+    use quadsitl::autopilot::mission::{self, summary};
+    let m = match mission::load(file) {
+        Ok(m) => m,
+        Err(e) => return fail(e),
+    };
+    match m.home {
+        Some(h) => println!(
+            "home: {:.7}, {:.7}, {:.2} m AMSL",
+            h.lat_deg, h.lon_deg, h.alt_amsl_m
+        ),
+        None => println!("home: not given"),
+    }
+    println!(
+        "{:>5}  {:<28} {:<18} {:>10} {:>10} {:>12} {:>12} {:>12} {:>8} {:>8}",
+        "no.", "command", "frame", "p1", "p2", "p3", "p4", "lat", "lon", "alt"
+    );
+    let show = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x}"));
+    for (it, n) in m.items.iter().zip(&m.numbers) {
+        println!(
+            "{:>5}  {:<28} {:<18} {:>10} {:>10} {:>12} {:>12} {:>12} {:>8} {:>8}",
+            n,
+            it.command_name(),
+            format!("{:?}", it.frame),
+            if it.command == mission::cmd::DO_JUMP {
+                // The target as the file numbers it.
+                let t = it.param(1).unwrap_or(0.0) as usize;
+                m.numbers
+                    .get(t)
+                    .map_or_else(|| show(it.param(1)), |n| format!("->{n}"))
+            } else {
+                show(it.param(1))
+            },
+            show(it.param(2)),
+            show(it.param(3)),
+            show(it.param(4)),
+            show(it.param(5)),
+            show(it.param(6)),
+            show(it.param(7)),
+        );
+    }
+    let s = summary::summarize(m.home, &m.items);
+    println!("items: {}", m.items.len());
+    println!("total distance: {:.1} m", s.distance_m);
+    println!("estimated time: {:.1} s", s.time_s);
+    if s.unbounded {
+        println!("note: the mission does not end on its own (LOITER_UNLIM or DO_JUMP repeat -1); figures cover one pass");
+    }
+    if !s.lands {
+        println!("note: no LAND/RTL at the end: the vehicle will hold at the last item");
+    }
+    if let Some(out) = write {
+        if let Err(e) = mission::save(&out, &m) {
+            return fail(e);
+        }
+        println!("written: {}", out.display());
+    }
+    ExitCode::SUCCESS
 }
 
 fn cmd_bench(_a: BenchArgs) -> ExitCode {
