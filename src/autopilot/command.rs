@@ -27,9 +27,15 @@ pub enum Command {
     /// Disarm. `force` disarms even in the air (kill).
     Disarm { force: bool },
     /// Take off to an altitude [m AMSL]; `None` = `MIS_TAKEOFF_ALT` above home.
-    Takeoff { alt_amsl_m: Option<f64>, yaw_rad: Option<f64> },
+    Takeoff {
+        alt_amsl_m: Option<f64>,
+        yaw_rad: Option<f64>,
+    },
     /// Land at a position, or in place when `None`.
-    Land { at: Option<(f64, f64)>, yaw_rad: Option<f64> },
+    Land {
+        at: Option<(f64, f64)>,
+        yaw_rad: Option<f64>,
+    },
     /// Return to launch (AUTO.RTL).
     ReturnToLaunch,
     /// Switch flight mode (PX4 semantics).

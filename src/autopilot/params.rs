@@ -31,9 +31,19 @@ pub struct ParamDef {
 #[derive(Clone, Debug, PartialEq)]
 pub enum ParamError {
     UnknownName(String),
-    NotFinite { name: &'static str },
-    OutOfRange { name: &'static str, value: f64, min: f64, max: f64 },
-    NotInteger { name: &'static str, value: f64 },
+    NotFinite {
+        name: &'static str,
+    },
+    OutOfRange {
+        name: &'static str,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+    NotInteger {
+        name: &'static str,
+        value: f64,
+    },
 }
 
 impl std::fmt::Display for ParamError {
@@ -41,10 +51,17 @@ impl std::fmt::Display for ParamError {
         match self {
             ParamError::UnknownName(n) => write!(f, "unknown parameter {n}"),
             ParamError::NotFinite { name } => write!(f, "{name}: value is not a finite number"),
-            ParamError::OutOfRange { name, value, min, max } => {
+            ParamError::OutOfRange {
+                name,
+                value,
+                min,
+                max,
+            } => {
                 write!(f, "{name}: {value} out of range [{min}, {max}]")
             }
-            ParamError::NotInteger { name, value } => write!(f, "{name}: {value} is not an integer"),
+            ParamError::NotInteger { name, value } => {
+                write!(f, "{name}: {value} is not an integer")
+            }
         }
     }
 }
@@ -87,7 +104,11 @@ impl ParamStore {
     /// A store holding `defs` at their defaults.
     pub fn new(defs: Vec<&'static ParamDef>) -> Self {
         let values = defs.iter().map(|d| d.default).collect();
-        Self { defs, values, generation: 0 }
+        Self {
+            defs,
+            values,
+            generation: 0,
+        }
     }
 
     /// Number of parameters.
@@ -125,16 +146,26 @@ impl ParamStore {
 
     /// Set a value after type and range checks; an invalid value is not applied.
     pub fn set(&mut self, name: &str, value: f64) -> Result<usize, ParamError> {
-        let i = self.index_of(name).ok_or_else(|| ParamError::UnknownName(name.to_string()))?;
+        let i = self
+            .index_of(name)
+            .ok_or_else(|| ParamError::UnknownName(name.to_string()))?;
         let d = self.defs[i];
         if !value.is_finite() {
             return Err(ParamError::NotFinite { name: d.name });
         }
         if d.kind == ParamKind::Int && value.fract() != 0.0 {
-            return Err(ParamError::NotInteger { name: d.name, value });
+            return Err(ParamError::NotInteger {
+                name: d.name,
+                value,
+            });
         }
         if value < d.min || value > d.max {
-            return Err(ParamError::OutOfRange { name: d.name, value, min: d.min, max: d.max });
+            return Err(ParamError::OutOfRange {
+                name: d.name,
+                value,
+                min: d.min,
+                max: d.max,
+            });
         }
         self.values[i] = value;
         self.generation += 1;
@@ -150,10 +181,22 @@ mod tests {
     fn set_checks_range_type_and_finiteness() {
         let mut p = ParamStore::default();
         assert_eq!(p.get("SYS_FAILURE_EN"), 0.0);
-        assert!(matches!(p.set("SYS_FAILURE_EN", 2.0), Err(ParamError::OutOfRange { .. })));
-        assert!(matches!(p.set("SYS_FAILURE_EN", 0.5), Err(ParamError::NotInteger { .. })));
-        assert!(matches!(p.set("SYS_FAILURE_EN", f64::NAN), Err(ParamError::NotFinite { .. })));
-        assert!(matches!(p.set("NOPE", 1.0), Err(ParamError::UnknownName(_))));
+        assert!(matches!(
+            p.set("SYS_FAILURE_EN", 2.0),
+            Err(ParamError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            p.set("SYS_FAILURE_EN", 0.5),
+            Err(ParamError::NotInteger { .. })
+        ));
+        assert!(matches!(
+            p.set("SYS_FAILURE_EN", f64::NAN),
+            Err(ParamError::NotFinite { .. })
+        ));
+        assert!(matches!(
+            p.set("NOPE", 1.0),
+            Err(ParamError::UnknownName(_))
+        ));
         assert_eq!(p.generation(), 0);
         p.set("SYS_FAILURE_EN", 1.0).unwrap();
         assert_eq!(p.get("SYS_FAILURE_EN"), 1.0);
@@ -165,8 +208,16 @@ mod tests {
         let defs = all();
         for (i, d) in defs.iter().enumerate() {
             assert!(d.name.len() <= 16, "{} longer than 16", d.name);
-            assert!(d.min <= d.default && d.default <= d.max, "{} default out of range", d.name);
-            assert!(defs[..i].iter().all(|o| o.name != d.name), "{} declared twice", d.name);
+            assert!(
+                d.min <= d.default && d.default <= d.max,
+                "{} default out of range",
+                d.name
+            );
+            assert!(
+                defs[..i].iter().all(|o| o.name != d.name),
+                "{} declared twice",
+                d.name
+            );
         }
     }
 }

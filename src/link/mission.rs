@@ -1,0 +1,583 @@
+//! Mission protocol (mission_type MISSION): upload with per-item re-requests and timeout
+//! on the simulated clock, download, clear, set current. The stored mission is replaced
+//! only through `VehicleApi::replace_mission` once a whole upload has arrived and
+//! validated; a failed or abandoned upload leaves it untouched. FENCE and RALLY are
+//! answered as unsupported (upload) or empty (download).
+
+use crate::autopilot::api::VehicleApi;
+use crate::autopilot::mission::{ItemError, ItemErrorKind, MissionFrame, MissionItem};
+use mavlink::dialects::common::*;
+use mavlink::Message;
+
+use super::telemetry::statustext;
+use super::transport::{Client, Transport};
+
+/// Largest mission accepted (MISSION_COUNT above → NO_SPACE).
+pub const MAX_ITEMS: u16 = 2000;
+/// Re-request a missing item after this long [µs sim].
+pub const RETRY_US: u64 = 1_000_000;
+/// Give up after this many re-requests of the same item.
+pub const MAX_RETRIES: u8 = 5;
+/// Out-of-order items tolerated before the upload fails with INVALID_SEQUENCE.
+const MAX_SEQ_ERRORS: u8 = 5;
+
+struct Upload {
+    client: Client,
+    count: u16,
+    items: Vec<MissionItem>,
+    last_request_us: u64,
+    retries: u8,
+    seq_errors: u8,
+}
+
+/// Upload state of one vehicle (download is stateless).
+#[derive(Default)]
+pub struct MissionProtocol {
+    upload: Option<Upload>,
+}
+
+fn ack(to: &Client, result: MavMissionResult, mission_type: MavMissionType) -> MavMessage {
+    MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+        target_system: to.sysid,
+        target_component: to.compid,
+        mavtype: result,
+        mission_type,
+        opaque_id: 0,
+    })
+}
+
+fn request(to: &Client, seq: u16) -> MavMessage {
+    MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+        seq,
+        target_system: to.sysid,
+        target_component: to.compid,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    })
+}
+
+/// MAV_MISSION_RESULT for an item error.
+pub fn mission_result(e: &ItemError) -> MavMissionResult {
+    use MavMissionResult::*;
+    match e.kind {
+        ItemErrorKind::UnsupportedCommand => MAV_MISSION_UNSUPPORTED,
+        ItemErrorKind::UnsupportedFrame => MAV_MISSION_UNSUPPORTED_FRAME,
+        ItemErrorKind::InvalidSequence => MAV_MISSION_INVALID_SEQUENCE,
+        ItemErrorKind::InvalidParam(n) => match n {
+            1 => MAV_MISSION_INVALID_PARAM1,
+            2 => MAV_MISSION_INVALID_PARAM2,
+            3 => MAV_MISSION_INVALID_PARAM3,
+            4 => MAV_MISSION_INVALID_PARAM4,
+            5 => MAV_MISSION_INVALID_PARAM5_X,
+            6 => MAV_MISSION_INVALID_PARAM6_Y,
+            7 => MAV_MISSION_INVALID_PARAM7,
+            _ => MAV_MISSION_INVALID,
+        },
+    }
+}
+
+/// An item as received, in either message flavour.
+pub struct WireItem {
+    pub seq: u16,
+    pub command: u16,
+    pub frame: u8,
+    pub params: [f32; 4],
+    /// Latitude/longitude [deg] (already scaled from degE7 for MISSION_ITEM_INT).
+    pub x_deg: f64,
+    pub y_deg: f64,
+    pub z: f32,
+    pub autocontinue: bool,
+    pub mission_type: MavMissionType,
+}
+
+impl WireItem {
+    /// From MISSION_ITEM_INT (x/y degE7).
+    pub fn from_int(m: &MISSION_ITEM_INT_DATA) -> Self {
+        Self {
+            seq: m.seq,
+            command: m.command as u16,
+            frame: m.frame as u8,
+            params: [m.param1, m.param2, m.param3, m.param4],
+            x_deg: f64::from(m.x) * 1e-7,
+            y_deg: f64::from(m.y) * 1e-7,
+            z: m.z,
+            autocontinue: m.autocontinue != 0,
+            mission_type: m.mission_type,
+        }
+    }
+
+    /// From legacy MISSION_ITEM (x/y float degrees).
+    pub fn from_float(m: &MISSION_ITEM_DATA) -> Self {
+        Self {
+            seq: m.seq,
+            command: m.command as u16,
+            frame: m.frame as u8,
+            params: [m.param1, m.param2, m.param3, m.param4],
+            x_deg: f64::from(m.x),
+            y_deg: f64::from(m.y),
+            z: m.z,
+            autocontinue: m.autocontinue != 0,
+            mission_type: m.mission_type,
+        }
+    }
+
+    /// The stored item, or the error to answer with (frame, non-finite values).
+    pub fn to_item(&self) -> Result<MissionItem, ItemError> {
+        let frame = match self.frame {
+            0 | 5 => MissionFrame::Global,
+            3 | 6 => MissionFrame::GlobalRelativeAlt,
+            2 => MissionFrame::Mission,
+            f => {
+                return Err(ItemError {
+                    kind: ItemErrorKind::UnsupportedFrame,
+                    reason: format!("item {}: frame {f} not supported", self.seq),
+                })
+            }
+        };
+        let bad = |n: u8| ItemError {
+            kind: ItemErrorKind::InvalidParam(n),
+            reason: format!("item {}: param {n} is not finite", self.seq),
+        };
+        let mut params = [None; 4];
+        for (i, v) in self.params.iter().enumerate() {
+            if v.is_infinite() {
+                return Err(bad(i as u8 + 1));
+            }
+            params[i] = (!v.is_nan()).then(|| f64::from(*v));
+        }
+        if self.x_deg.is_infinite() {
+            return Err(bad(5));
+        }
+        if self.y_deg.is_infinite() {
+            return Err(bad(6));
+        }
+        if self.z.is_infinite() {
+            return Err(bad(7));
+        }
+        Ok(MissionItem {
+            command: self.command,
+            frame,
+            params,
+            lat_deg: (!self.x_deg.is_nan()).then_some(self.x_deg),
+            lon_deg: (!self.y_deg.is_nan()).then_some(self.y_deg),
+            alt_m: (!self.z.is_nan()).then(|| f64::from(self.z)),
+            autocontinue: self.autocontinue,
+        })
+    }
+}
+
+fn wire_frame(f: MissionFrame) -> MavFrame {
+    match f {
+        // MAVSDK accepts only frame 3 for downloaded positional items.
+        MissionFrame::GlobalRelativeAlt => MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        MissionFrame::Global => MavFrame::MAV_FRAME_GLOBAL,
+        MissionFrame::Mission => MavFrame::MAV_FRAME_MISSION,
+    }
+}
+
+fn p32(v: Option<f64>) -> f32 {
+    v.map_or(f32::NAN, |x| x as f32)
+}
+
+/// MavCmd of a stored command id (ids the dialect does not know cannot be stored: the
+/// upload would have been refused).
+fn mav_cmd(id: u16) -> MavCmd {
+    num_cmd(id).unwrap_or(MavCmd::MAV_CMD_NAV_WAYPOINT)
+}
+
+/// MavCmd from its id, through the dialect's own decoder.
+fn num_cmd(id: u16) -> Option<MavCmd> {
+    // COMMAND_ACK's payload starts with the command id; decoding it is the dialect's
+    // only public id → enum conversion.
+    let mut payload = [0u8; 3];
+    payload[..2].copy_from_slice(&id.to_le_bytes());
+    match MavMessage::parse(mavlink::MavlinkVersion::V2, 77, &payload) {
+        Ok(MavMessage::COMMAND_ACK(a)) => Some(a.command),
+        _ => None,
+    }
+}
+
+impl MissionProtocol {
+    /// MISSION_COUNT: start an upload (or refuse it).
+    pub fn on_count(
+        &mut self,
+        from: Client,
+        m: &MISSION_COUNT_DATA,
+        now_us: u64,
+        net: &mut Transport,
+        v: &mut impl VehicleApi,
+    ) {
+        if m.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+            net.send_to(
+                &from,
+                &ack(
+                    &from,
+                    MavMissionResult::MAV_MISSION_UNSUPPORTED,
+                    m.mission_type,
+                ),
+            );
+            return;
+        }
+        if let Some(u) = &self.upload {
+            if u.client != from {
+                net.send_to(
+                    &from,
+                    &ack(&from, MavMissionResult::MAV_MISSION_DENIED, m.mission_type),
+                );
+                net.send_to(
+                    &from,
+                    &statustext(4, "mission upload already in progress from another client"),
+                );
+                return;
+            }
+            // Same client again (MAVSDK resends MISSION_COUNT): restart.
+        }
+        self.upload = None;
+        if m.count > MAX_ITEMS {
+            net.send_to(
+                &from,
+                &ack(
+                    &from,
+                    MavMissionResult::MAV_MISSION_NO_SPACE,
+                    m.mission_type,
+                ),
+            );
+            net.send_to(
+                &from,
+                &statustext(
+                    4,
+                    &format!("mission too long: {} > {MAX_ITEMS} items", m.count),
+                ),
+            );
+            return;
+        }
+        if m.count == 0 {
+            v.clear_mission();
+            net.send_to(
+                &from,
+                &ack(
+                    &from,
+                    MavMissionResult::MAV_MISSION_ACCEPTED,
+                    m.mission_type,
+                ),
+            );
+            return;
+        }
+        self.upload = Some(Upload {
+            client: from,
+            count: m.count,
+            items: Vec::with_capacity(usize::from(m.count)),
+            last_request_us: now_us,
+            retries: 0,
+            seq_errors: 0,
+        });
+        net.send_to(&from, &request(&from, 0));
+    }
+
+    /// MISSION_ITEM_INT / MISSION_ITEM during an upload.
+    pub fn on_item(
+        &mut self,
+        from: Client,
+        w: &WireItem,
+        now_us: u64,
+        net: &mut Transport,
+        v: &mut impl VehicleApi,
+    ) {
+        let Some(u) = self.upload.as_mut() else {
+            return;
+        };
+        if u.client != from || w.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+            return;
+        }
+        let expected = u.items.len() as u16;
+        if w.seq != expected {
+            u.seq_errors += 1;
+            if u.seq_errors > MAX_SEQ_ERRORS {
+                let c = u.client;
+                self.upload = None;
+                net.send_to(
+                    &c,
+                    &ack(
+                        &c,
+                        MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
+                        w.mission_type,
+                    ),
+                );
+                net.send_to(
+                    &c,
+                    &statustext(4, "mission upload failed: items out of sequence"),
+                );
+            } else {
+                u.last_request_us = now_us;
+                net.send_to(&from, &request(&from, expected));
+            }
+            return;
+        }
+        let item = w.to_item().and_then(|it| v.validate_item(&it).map(|_| it));
+        match item {
+            Err(e) => {
+                self.upload = None;
+                net.send_to(&from, &ack(&from, mission_result(&e), w.mission_type));
+                net.send_to(&from, &statustext(4, &format!("mission rejected: {e}")));
+            }
+            Ok(it) => {
+                u.items.push(it);
+                u.retries = 0;
+                u.last_request_us = now_us;
+                if u.items.len() < usize::from(u.count) {
+                    net.send_to(&from, &request(&from, u.items.len() as u16));
+                    return;
+                }
+                let Some(done) = self.upload.take() else {
+                    return;
+                };
+                match v.replace_mission(done.items) {
+                    Ok(()) => net.send_to(
+                        &from,
+                        &ack(
+                            &from,
+                            MavMissionResult::MAV_MISSION_ACCEPTED,
+                            w.mission_type,
+                        ),
+                    ),
+                    Err((seq, e)) => {
+                        net.send_to(&from, &ack(&from, mission_result(&e), w.mission_type));
+                        net.send_to(
+                            &from,
+                            &statustext(4, &format!("mission rejected at item {seq}: {e}")),
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// Per-poll timeout handling on the sim clock.
+    pub fn tick(&mut self, now_us: u64, net: &mut Transport) {
+        let Some(u) = self.upload.as_mut() else {
+            return;
+        };
+        if now_us < u.last_request_us + RETRY_US {
+            return;
+        }
+        if u.retries >= MAX_RETRIES {
+            let c = u.client;
+            let seq = u.items.len();
+            self.upload = None;
+            net.send_to(
+                &c,
+                &ack(
+                    &c,
+                    MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
+                    MavMissionType::MAV_MISSION_TYPE_MISSION,
+                ),
+            );
+            net.send_to(
+                &c,
+                &statustext(
+                    4,
+                    &format!("mission upload timed out waiting for item {seq}"),
+                ),
+            );
+            return;
+        }
+        u.retries += 1;
+        u.last_request_us = now_us;
+        let (c, seq) = (u.client, u.items.len() as u16);
+        net.send_to(&c, &request(&c, seq));
+    }
+
+    /// MISSION_REQUEST_LIST: answer with the count (0 for FENCE/RALLY).
+    pub fn on_request_list(
+        &self,
+        from: Client,
+        mission_type: MavMissionType,
+        net: &mut Transport,
+        v: &impl VehicleApi,
+    ) {
+        let count = if mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
+            v.mission().len() as u16
+        } else {
+            0
+        };
+        net.send_to(
+            &from,
+            &MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+                count,
+                target_system: from.sysid,
+                target_component: from.compid,
+                mission_type,
+                opaque_id: 0,
+            }),
+        );
+    }
+
+    /// MISSION_REQUEST_INT (`int`) or MISSION_REQUEST: send the stored item.
+    pub fn on_request(
+        &self,
+        from: Client,
+        seq: u16,
+        int: bool,
+        mission_type: MavMissionType,
+        net: &mut Transport,
+        v: &impl VehicleApi,
+    ) {
+        let items = v.mission();
+        let Some(it) = items
+            .get(usize::from(seq))
+            .filter(|_| mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION)
+        else {
+            net.send_to(
+                &from,
+                &ack(
+                    &from,
+                    MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
+                    mission_type,
+                ),
+            );
+            return;
+        };
+        let current = u8::from(v.status().mission_current == seq);
+        let (p1, p2, p3, p4) = (
+            p32(it.params[0]),
+            p32(it.params[1]),
+            p32(it.params[2]),
+            p32(it.params[3]),
+        );
+        let msg = if int {
+            let e7 =
+                |d: Option<f64>| d.map_or(0, |x| (x * 1e7).round().clamp(-2.0e9, 2.0e9) as i32);
+            MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+                param1: p1,
+                param2: p2,
+                param3: p3,
+                param4: p4,
+                x: e7(it.lat_deg),
+                y: e7(it.lon_deg),
+                z: p32(it.alt_m),
+                seq,
+                command: mav_cmd(it.command),
+                target_system: from.sysid,
+                target_component: from.compid,
+                frame: wire_frame(it.frame),
+                current,
+                autocontinue: u8::from(it.autocontinue),
+                mission_type,
+            })
+        } else {
+            MavMessage::MISSION_ITEM(MISSION_ITEM_DATA {
+                param1: p1,
+                param2: p2,
+                param3: p3,
+                param4: p4,
+                x: p32(it.lat_deg),
+                y: p32(it.lon_deg),
+                z: p32(it.alt_m),
+                seq,
+                command: mav_cmd(it.command),
+                target_system: from.sysid,
+                target_component: from.compid,
+                frame: wire_frame(it.frame),
+                current,
+                autocontinue: u8::from(it.autocontinue),
+                mission_type,
+            })
+        };
+        net.send_to(&from, &msg);
+    }
+
+    /// MISSION_CLEAR_ALL.
+    pub fn on_clear(
+        &mut self,
+        from: Client,
+        mission_type: MavMissionType,
+        net: &mut Transport,
+        v: &mut impl VehicleApi,
+    ) {
+        if matches!(
+            mission_type,
+            MavMissionType::MAV_MISSION_TYPE_MISSION | MavMissionType::MAV_MISSION_TYPE_ALL
+        ) {
+            v.clear_mission();
+        }
+        net.send_to(
+            &from,
+            &ack(&from, MavMissionResult::MAV_MISSION_ACCEPTED, mission_type),
+        );
+    }
+}
+
+/// Upload an item whose payload did not parse (a command or frame id the dialect does
+/// not know): answer the uploading client UNSUPPORTED / UNSUPPORTED_FRAME and end it.
+pub fn on_unparsed_item(
+    p: &mut MissionProtocol,
+    from: Client,
+    payload: &[u8],
+    net: &mut Transport,
+) {
+    let Some(u) = &p.upload else { return };
+    if u.client != from {
+        return;
+    }
+    // MISSION_ITEM(_INT) payload: command u16 at 30, frame u8 at 34.
+    let cmd = payload
+        .get(30..32)
+        .map_or(0, |b| u16::from_le_bytes([b[0], b[1]]));
+    let result = if num_cmd(cmd).is_some() {
+        MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME
+    } else {
+        MavMissionResult::MAV_MISSION_UNSUPPORTED
+    };
+    p.upload = None;
+    net.send_to(
+        &from,
+        &ack(&from, result, MavMissionType::MAV_MISSION_TYPE_MISSION),
+    );
+    net.send_to(
+        &from,
+        &statustext(
+            4,
+            &format!("mission rejected: command {cmd} or its frame unknown"),
+        ),
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn command_ids_map_through_the_dialect() {
+        assert_eq!(num_cmd(16), Some(MavCmd::MAV_CMD_NAV_WAYPOINT));
+        assert_eq!(num_cmd(2000), Some(MavCmd::MAV_CMD_IMAGE_START_CAPTURE));
+        assert_eq!(num_cmd(31_999), None);
+    }
+
+    #[test]
+    fn wire_item_frames_and_nan() {
+        let mut w = WireItem {
+            seq: 0,
+            command: 16,
+            frame: 6,
+            params: [0.0, f32::NAN, f32::NAN, f32::NAN],
+            x_deg: 47.0,
+            y_deg: 8.0,
+            z: 10.0,
+            autocontinue: true,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        };
+        let it = w.to_item().unwrap();
+        assert_eq!(it.frame, MissionFrame::GlobalRelativeAlt);
+        assert_eq!(it.params, [Some(0.0), None, None, None]);
+        w.frame = 1;
+        assert_eq!(
+            w.to_item().unwrap_err().kind,
+            ItemErrorKind::UnsupportedFrame
+        );
+        w.frame = 0;
+        w.z = f32::INFINITY;
+        assert_eq!(
+            w.to_item().unwrap_err().kind,
+            ItemErrorKind::InvalidParam(7)
+        );
+    }
+}

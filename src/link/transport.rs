@@ -1,0 +1,273 @@
+//! UDP transport: one socket per `--link`, a tokio receive task per socket that queues
+//! datagrams, and non-blocking sends from the simulation thread.
+//!
+//! Each socket is opened as a `std::net::UdpSocket`, cloned, and one clone is handed to
+//! tokio for receiving; the other stays with the link for `send_to` in non-blocking mode
+//! (a full socket buffer drops the datagram and counts it, it never blocks the sim).
+
+use std::net::{SocketAddr, UdpSocket};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use mavlink::dialects::common::MavMessage;
+
+use super::frame;
+use super::LinkSpec;
+
+/// A peer that has not spoken for this long stops receiving telemetry (MAVSDK forgets
+/// us after the same silence). Wall clock: this is about sockets, not the simulation.
+const PEER_TIMEOUT: Duration = Duration::from_secs(10);
+/// At most this many peers per socket; the longest-silent one is replaced.
+const MAX_PEERS: usize = 8;
+
+/// One datagram received on socket `chan`.
+pub struct Datagram {
+    pub chan: usize,
+    pub from: SocketAddr,
+    pub at: Instant,
+    pub bytes: Vec<u8>,
+}
+
+/// Who sent a request, so the answer goes back to it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Client {
+    /// Index of the socket it spoke on.
+    pub chan: usize,
+    pub addr: SocketAddr,
+    pub sysid: u8,
+    pub compid: u8,
+}
+
+struct Peer {
+    addr: SocketAddr,
+    last_heard: Instant,
+}
+
+/// One socket and the peers it sends telemetry to.
+pub struct Channel {
+    socket: UdpSocket,
+    /// `udpout`: the fixed destination, always sent to.
+    fixed: Option<SocketAddr>,
+    /// Peers that have spoken (udpin; for udpout also any other replying address).
+    peers: Vec<Peer>,
+    /// MAVLink sequence number on this channel.
+    seq: u8,
+}
+
+impl Channel {
+    /// True when anyone would receive telemetry on this channel.
+    pub fn has_peers(&self) -> bool {
+        self.fixed.is_some() || !self.peers.is_empty()
+    }
+}
+
+/// Counters kept by the transport.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TxStats {
+    pub sent: u64,
+    pub send_dropped: u64,
+}
+
+/// The sockets of one vehicle.
+pub struct Transport {
+    pub sysid: u8,
+    pub channels: Vec<Channel>,
+    rx: mpsc::Receiver<Datagram>,
+    tasks: Vec<tokio::task::JoinHandle<()>>,
+    pub stats: TxStats,
+}
+
+impl Drop for Transport {
+    fn drop(&mut self) {
+        for t in &self.tasks {
+            t.abort();
+        }
+    }
+}
+
+impl Transport {
+    /// Open every link's socket and start its receive task on `rt`.
+    pub fn open(
+        sysid: u8,
+        links: &[LinkSpec],
+        rt: &tokio::runtime::Handle,
+    ) -> std::io::Result<Self> {
+        let (tx, rx) = mpsc::channel();
+        let mut channels = Vec::with_capacity(links.len());
+        let mut tasks = Vec::with_capacity(links.len());
+        let _guard = rt.enter();
+        for (chan, spec) in links.iter().enumerate() {
+            let (socket, fixed) = match *spec {
+                LinkSpec::UdpOut(peer) => {
+                    let local: SocketAddr = if peer.is_ipv4() {
+                        if peer.ip().is_loopback() {
+                            ([127, 0, 0, 1], 0).into()
+                        } else {
+                            ([0, 0, 0, 0], 0).into()
+                        }
+                    } else {
+                        (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
+                    };
+                    (UdpSocket::bind(local)?, Some(peer))
+                }
+                LinkSpec::UdpIn(addr) => (UdpSocket::bind(addr)?, None),
+            };
+            socket.set_nonblocking(true)?;
+            let recv = tokio::net::UdpSocket::from_std(socket.try_clone()?)?;
+            let tx = tx.clone();
+            tasks.push(rt.spawn(async move {
+                let mut buf = vec![0u8; 2048];
+                loop {
+                    match recv.recv_from(&mut buf).await {
+                        Ok((n, from)) => {
+                            let d = Datagram {
+                                chan,
+                                from,
+                                at: Instant::now(),
+                                bytes: buf[..n].to_vec(),
+                            };
+                            if tx.send(d).is_err() {
+                                return; // the link is gone
+                            }
+                        }
+                        // ICMP errors and the like: keep listening.
+                        Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
+                    }
+                }
+            }));
+            channels.push(Channel {
+                socket,
+                fixed,
+                peers: Vec::new(),
+                seq: 0,
+            });
+        }
+        Ok(Self {
+            sysid,
+            channels,
+            rx,
+            tasks,
+            stats: TxStats::default(),
+        })
+    }
+
+    /// The local address of channel `chan` (tests and logs).
+    pub fn local_addr(&self, chan: usize) -> Option<SocketAddr> {
+        self.channels.get(chan)?.socket.local_addr().ok()
+    }
+
+    /// Next queued datagram, if any; never blocks.
+    pub fn try_recv(&mut self) -> Option<Datagram> {
+        self.rx.try_recv().ok()
+    }
+
+    /// Remember that `addr` spoke on `chan` (it will receive telemetry).
+    pub fn heard(&mut self, chan: usize, addr: SocketAddr, at: Instant) {
+        let Some(c) = self.channels.get_mut(chan) else {
+            return;
+        };
+        if c.fixed == Some(addr) {
+            return;
+        }
+        if let Some(p) = c.peers.iter_mut().find(|p| p.addr == addr) {
+            p.last_heard = at;
+            return;
+        }
+        if c.peers.len() >= MAX_PEERS {
+            if let Some((i, _)) = c.peers.iter().enumerate().min_by_key(|(_, p)| p.last_heard) {
+                c.peers.swap_remove(i);
+            }
+        }
+        c.peers.push(Peer {
+            addr,
+            last_heard: at,
+        });
+    }
+
+    /// Forget peers silent for longer than [`PEER_TIMEOUT`].
+    pub fn expire_peers(&mut self, now: Instant) {
+        for c in &mut self.channels {
+            c.peers
+                .retain(|p| now.saturating_duration_since(p.last_heard) < PEER_TIMEOUT);
+        }
+    }
+
+    /// Number of peers currently receiving telemetry, over all channels.
+    pub fn peer_count(&self) -> usize {
+        self.channels
+            .iter()
+            .map(|c| c.peers.len() + usize::from(c.fixed.is_some()))
+            .sum()
+    }
+
+    /// Send `msg` to one client.
+    pub fn send_to(&mut self, to: &Client, msg: &MavMessage) {
+        let sysid = self.sysid;
+        let Some(c) = self.channels.get_mut(to.chan) else {
+            return;
+        };
+        let raw = frame::encode(sysid, c.seq, msg);
+        c.seq = c.seq.wrapping_add(1);
+        let ok = c.socket.send_to(raw.raw_bytes(), to.addr).is_ok();
+        self.count(ok);
+    }
+
+    /// Send already-encoded bytes to one client (the sequence byte is the caller's).
+    pub fn send_raw_to(&mut self, to: &Client, bytes: &[u8]) {
+        let Some(c) = self.channels.get_mut(to.chan) else {
+            return;
+        };
+        c.seq = c.seq.wrapping_add(1);
+        let ok = c.socket.send_to(bytes, to.addr).is_ok();
+        self.count(ok);
+    }
+
+    /// Next sequence number on `chan` (for [`Transport::send_raw_to`]).
+    pub fn seq(&self, chan: usize) -> u8 {
+        self.channels.get(chan).map_or(0, |c| c.seq)
+    }
+
+    /// Send `msg` to every peer of channel `chan`.
+    pub fn send_chan(&mut self, chan: usize, msg: &MavMessage) {
+        let sysid = self.sysid;
+        let Some(c) = self.channels.get_mut(chan) else {
+            return;
+        };
+        if !c.has_peers() {
+            return;
+        }
+        let raw = frame::encode(sysid, c.seq, msg);
+        c.seq = c.seq.wrapping_add(1);
+        let bytes = raw.raw_bytes();
+        let (mut sent, mut dropped) = (0u64, 0u64);
+        for addr in c
+            .fixed
+            .iter()
+            .copied()
+            .chain(c.peers.iter().map(|p| p.addr))
+        {
+            if c.socket.send_to(bytes, addr).is_ok() {
+                sent += 1;
+            } else {
+                dropped += 1;
+            }
+        }
+        self.stats.sent += sent;
+        self.stats.send_dropped += dropped;
+    }
+
+    /// Send `msg` to every peer of every channel.
+    pub fn broadcast(&mut self, msg: &MavMessage) {
+        for chan in 0..self.channels.len() {
+            self.send_chan(chan, msg);
+        }
+    }
+
+    fn count(&mut self, ok: bool) {
+        if ok {
+            self.stats.sent += 1;
+        } else {
+            self.stats.send_dropped += 1;
+        }
+    }
+}
