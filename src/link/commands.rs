@@ -143,8 +143,8 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
         COMPONENT_ARM_DISARM => {
             let force = p[1] == FORCE_MAGIC;
             match required(p[0], "arm param1")? {
-                v if v == 1.0 => Command::Arm { force },
-                v if v == 0.0 => Command::Disarm { force },
+                1.0 => Command::Arm { force },
+                0.0 => Command::Disarm { force },
                 _ => return Err(denied("arm param1 must be 0 or 1".into())),
             }
         }
@@ -162,8 +162,8 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
         NAV_RETURN_TO_LAUNCH => Command::ReturnToLaunch,
         NAV_LOITER_UNLIM => Command::Hold,
         DO_PAUSE_CONTINUE => match required(p[0], "pause param1")? {
-            v if v == 0.0 => Command::Hold,
-            v if v == 1.0 => Command::MissionStart { first_item: None },
+            0.0 => Command::Hold,
+            1.0 => Command::MissionStart { first_item: None },
             _ => return Err(denied("pause/continue param1 must be 0 or 1".into())),
         },
         DO_SET_MODE => {
@@ -210,9 +210,9 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
         }
         DO_CHANGE_SPEED => match opt_finite(p[1], "speed")? {
             // −1 = no change; −2 (and unset) = back to default.
-            Some(v) if v == -1.0 => return Err((MavResult::MAV_RESULT_ACCEPTED, None)),
+            Some(-1.0) => return Err((MavResult::MAV_RESULT_ACCEPTED, None)),
             Some(v) if v >= 0.0 => Command::ChangeSpeed { speed_m_s: Some(v) },
-            Some(v) if v == -2.0 => Command::ChangeSpeed { speed_m_s: None },
+            Some(-2.0) => Command::ChangeSpeed { speed_m_s: None },
             None => Command::ChangeSpeed { speed_m_s: None },
             Some(_) => return Err(denied("speed must be >= 0".into())),
         },

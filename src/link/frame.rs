@@ -30,6 +30,8 @@ pub struct RawFrame<'a> {
 }
 
 /// What one frame in a datagram turned out to be.
+// Built and consumed once per frame; boxing the message would cost an allocation.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum Decoded<'a> {
     /// A well-formed message of the common dialect.

@@ -429,16 +429,14 @@ impl VehicleLink {
                 self.params.on_request_read(from, &m, &mut self.net, v)
             }
             MavMessage::PARAM_SET(m) => self.params.on_set(from, &m, &mut self.net, v),
-            MavMessage::TIMESYNC(m) => {
-                if m.tc1 == 0 {
-                    let reply = TIMESYNC_DATA {
-                        tc1: (now_us as i64).saturating_mul(1000),
-                        ts1: m.ts1,
-                        target_system: from.sysid,
-                        target_component: from.compid,
-                    };
-                    self.net.send_to(&from, &MavMessage::TIMESYNC(reply));
-                }
+            MavMessage::TIMESYNC(m) if m.tc1 == 0 => {
+                let reply = TIMESYNC_DATA {
+                    tc1: (now_us as i64).saturating_mul(1000),
+                    ts1: m.ts1,
+                    target_system: from.sysid,
+                    target_component: from.compid,
+                };
+                self.net.send_to(&from, &MavMessage::TIMESYNC(reply));
             }
             MavMessage::FILE_TRANSFER_PROTOCOL(m) => self.net.send_to(&from, &ftp_nak(&from, &m)),
             MavMessage::MANUAL_CONTROL(m) => v.setpoint(setpoint::manual(&m), now_us),

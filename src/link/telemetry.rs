@@ -439,7 +439,7 @@ pub fn autopilot_version(sysid: u8) -> MavMessage {
     // PARAM_FLOAT (bit 1) is deprecated in the dialect; set it by value.
     let caps = MavProtocolCapability::from_bits_retain(caps.bits() | 0x2);
     // Version 1.15.0, release type "official" (0xFF), as PX4 packs it.
-    let version = (1u32 << 24) | (15 << 16) | (0 << 8) | 0xFF;
+    let version = ((1u32 << 24) | (15 << 16)) | 0xFF;
     MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
         capabilities: caps,
         uid: 0x5153_4954_4C00_0000 | u64::from(sysid), // "QSITL" + sysid
