@@ -59,7 +59,7 @@ def quadsitl(tmp_path):
 
     crashed = []
     for v in started:
-        if v.proc is not None and not v.stopped and v.proc.poll() is not None:
+        if v.proc is not None and not v.stopped and not v.reported and v.proc.poll() is not None:
             crashed.append("quadsitl exited by itself with code %s\ncommand: %s\n--- stderr ---\n%s"
                            % (v.proc.returncode, " ".join(v.args), v.stderr_tail()))
         v.stop()

@@ -80,8 +80,12 @@ class Vehicle:
         self.stdout_path = log_dir / "quadsitl.stdout"
         self.proc: Optional[subprocess.Popen] = None
         self.stopped = False
+        self.reported = False  # a death already raised as VehicleDied
 
     def start(self) -> "Vehicle":
+        if not os.access(self.args[0], os.X_OK):
+            raise VehicleDied("quadsitl binary not found at %s: run `cargo build --release` or set "
+                              "QUADSITL_BIN" % self.args[0])
         self._err = open(self.stderr_path, "wb")
         self._out = open(self.stdout_path, "wb")
         self.proc = subprocess.Popen(self.args, stdout=self._out, stderr=self._err,
@@ -101,6 +105,7 @@ class Vehicle:
     def check_alive(self) -> None:
         """Raise VehicleDied (with its stderr) if the process has ended."""
         if self.proc is not None and not self.stopped and self.proc.poll() is not None:
+            self.reported = True
             raise VehicleDied("quadsitl exited with code %s\ncommand: %s\n--- stderr ---\n%s"
                               % (self.proc.returncode, " ".join(self.args), self.stderr_tail()))
 
