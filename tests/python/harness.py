@@ -230,6 +230,17 @@ class MavClient:
             if m.get_type() in types and (cond is None or cond(m)):
                 return m
 
+    def wait_statustext(self, since: int, timeout_s: float = 5.0, cond: Optional[Callable] = None,
+                        what: str = "") -> str:
+        """A STATUSTEXT received after the first `since` ones (it may already have been
+        pumped while waiting for something else, e.g. before a PARAM_VALUE echo)."""
+        ok = (lambda text: True) if cond is None else cond
+        for _, _, text in self.statustexts[since:]:
+            if ok(text):
+                return text
+        m = self.recv("STATUSTEXT", timeout_s, cond=lambda m: ok(m.text), what=what)
+        return m.text
+
     def try_recv(self, types, timeout_s: float, cond: Optional[Callable] = None):
         try:
             return self.recv(types, timeout_s, cond)

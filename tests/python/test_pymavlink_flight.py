@@ -77,8 +77,7 @@ def test_takeoff_while_disarmed_is_refused_with_a_reason(mav):
     n_text = len(c.statustexts)
     ack = c.command_long(mavlink.MAV_CMD_NAV_TAKEOFF, NAN, NAN, NAN, NAN, NAN, NAN, NAN)
     assert ack.result in (mavlink.MAV_RESULT_DENIED, mavlink.MAV_RESULT_TEMPORARILY_REJECTED), ack
-    c.recv("STATUSTEXT", 5.0, what="saying why takeoff was refused")
-    assert len(c.statustexts) > n_text
+    c.wait_statustext(n_text, what="saying why takeoff was refused")
     # Nothing happens: on the ground, disarmed, for the next 3 s.
     for m in c.collect(3.0, ["GLOBAL_POSITION_INT", "HEARTBEAT"]):
         if m.get_type() == "HEARTBEAT":
@@ -99,8 +98,7 @@ def test_mission_start_without_a_mission_is_refused(mav):
     ack = c.command_long(mavlink.MAV_CMD_MISSION_START, 0, 0)
     assert ack.result in (mavlink.MAV_RESULT_DENIED, mavlink.MAV_RESULT_TEMPORARILY_REJECTED,
                           mavlink.MAV_RESULT_FAILED), ack
-    c.recv("STATUSTEXT", 5.0, what="saying why mission start was refused")
-    assert len(c.statustexts) > n_text
+    c.wait_statustext(n_text, what="saying why mission start was refused")
     for m in c.collect(3.0, ["GLOBAL_POSITION_INT", "HEARTBEAT"]):
         if m.get_type() == "HEARTBEAT":
             assert harness.px4_mode_name(m) != "MISSION"

@@ -84,9 +84,7 @@ def test_param_set_out_of_range_echoes_the_unchanged_value_with_a_statustext(mav
     n_text = len(c.statustexts)
     echo = c.param_set("MIS_TAKEOFF_ALT", 1.0e6)
     assert echo.param_value == pytest.approx(before, abs=1e-6)
-    c.recv("STATUSTEXT", 5.0, cond=lambda m: "MIS_TAKEOFF_ALT" in m.text.upper(),
-           what="naming MIS_TAKEOFF_ALT")
-    assert len(c.statustexts) > n_text
+    c.wait_statustext(n_text, cond=lambda t: "MIS_TAKEOFF_ALT" in t.upper(), what="naming MIS_TAKEOFF_ALT")
     assert c.param_read("MIS_TAKEOFF_ALT").param_value == pytest.approx(before, abs=1e-6)
     # NaN is refused the same way.
     echo = c.param_set("MIS_TAKEOFF_ALT", float("nan"))
@@ -109,7 +107,6 @@ def test_int32_parameters_are_encoded_bytewise(mav):
     n_text = len(c.statustexts)
     echo = c.param_set("SYS_FAILURE_EN", harness.bytewise_int_to_float(5), INT32)
     assert harness.bytewise_float_to_int(echo.param_value) == 1
-    c.recv("STATUSTEXT", 5.0, what="for the out-of-range INT32")
-    assert len(c.statustexts) > n_text
+    c.wait_statustext(n_text, what="for the out-of-range INT32")
     echo = c.param_set("SYS_FAILURE_EN", harness.bytewise_int_to_float(0), INT32)
     assert harness.bytewise_float_to_int(echo.param_value) == 0

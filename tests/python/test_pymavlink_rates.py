@@ -55,9 +55,12 @@ def test_heartbeat_and_attitude_are_stamped_with_simulated_time(mav):
     c.wait_heartbeat(c.wall(5))
     c.wait_sim(0.5)
     stamps = []
+    now_ms = c.sim_ms
     for m in c.collect(6.0, ["HEARTBEAT", "ATTITUDE"]):
-        if m.get_type() == "HEARTBEAT":
-            stamps.append(c.sim_ms)
+        if m.get_type() == "ATTITUDE":
+            now_ms = max(now_ms, m.time_boot_ms)
+        elif m.get_srcComponent() == 1:
+            stamps.append(now_ms)
     assert len(stamps) >= 5
     gaps = [(b - a) / 1000.0 for a, b in zip(stamps, stamps[1:])]
     mean = sum(gaps) / len(gaps)
