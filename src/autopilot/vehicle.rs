@@ -44,8 +44,12 @@ pub struct Autopilot {
     controller: Controller,
     navigator: Navigator,
     mission: Vec<MissionItem>,
-    /// Local NED frame about the origin (where the vehicle booted).
+    /// Local NED frame about the origin (where the vehicle booted); the estimate is in it.
     frame: LocalFrame,
+    /// Local NED frame about home, in which the navigator works.
+    nav_frame: LocalFrame,
+    /// [m] home in `frame` (the navigator's positions are offset by this).
+    home_offset_ned_m: Vec3,
     home: Option<GeoPoint>,
     armed: bool,
     mode: FlightMode,
@@ -112,6 +116,8 @@ impl Autopilot {
             navigator,
             mission: Vec::new(),
             frame,
+            nav_frame: frame.clone(),
+            home_offset_ned_m: Vec3::zeros(),
             home: None,
             armed: false,
             mode: FlightMode::Hold,
@@ -180,7 +186,7 @@ impl Autopilot {
         s.armable = !self.crashed && self.est.gps_fix && self.home.is_some();
         s.home = self.home;
         s.position = self.frame.to_geo(&self.est.pos_ned_m);
-        s.pos_ned_m = self.est.pos_ned_m - self.home_ned();
+        s.pos_ned_m = self.est.pos_ned_m - self.home_offset_ned_m;
         s.vel_ned_m_s = self.est.vel_ned_m_s;
         s.att = self.est.att;
         s.rate_frd_rad_s = self.est.rate_frd_rad_s;
@@ -241,13 +247,34 @@ impl Autopilot {
 
     /// Home in the local frame [m NED].
     fn home_ned(&self) -> Vec3 {
-        self.home.map(|h| self.frame.to_ned(&h)).unwrap_or_else(Vec3::zeros)
+        self.home_offset_ned_m
     }
 
     fn set_home(&mut self, home: GeoPoint) {
         self.home = Some(home);
-        self.navigator.set_home(self.frame.to_ned(&home));
+        self.nav_frame = LocalFrame::new(home);
+        self.home_offset_ned_m = self.frame.to_ned(&home);
         self.events.push(Event::HomeChanged(home));
+    }
+
+    /// The estimate as the navigator sees it: positions about home.
+    fn nav_estimate(&self) -> StateEstimate {
+        let mut e = self.est;
+        e.pos_ned_m -= self.home_offset_ned_m;
+        e
+    }
+
+    /// Tell the navigator what to do.
+    fn nav_set_mode(&mut self, mode: NavMode) {
+        let est = self.nav_estimate();
+        self.navigator.set_mode(mode, &est, &self.nav_frame);
+    }
+
+    /// Run the navigator; its task comes back in the estimate's frame.
+    fn nav_update(&mut self) -> FlightTask {
+        let est = self.nav_estimate();
+        let task = self.navigator.update(&est, &self.nav_frame, self.now_us, &mut self.events);
+        translate(task, &self.home_offset_ned_m)
     }
 
     fn text(&mut self, severity: u8, text: String) {
@@ -289,7 +316,7 @@ impl Autopilot {
             _ => None,
         };
         if let Some(nav) = nav {
-            self.navigator.set_mode(nav, &self.est, &self.frame);
+            self.nav_set_mode(nav);
         }
         if mode != self.mode {
             tracing::debug!(target: "autopilot", "mode {:?} -> {:?}", self.mode, mode);
@@ -350,7 +377,7 @@ impl Autopilot {
                 _ => {
                     self.text(severity::WARNING, "Offboard setpoints lost: holding position".into());
                     self.enter_mode(FlightMode::Hold);
-                    self.navigator.update(&self.est, &self.frame, self.now_us, &mut self.events)
+                    self.nav_update()
                 }
             },
             FlightMode::Manual | FlightMode::Altitude | FlightMode::Position => {
@@ -371,19 +398,19 @@ impl Autopilot {
                     _ => {
                         self.text(severity::WARNING, "Manual control lost: holding position".into());
                         self.enter_mode(FlightMode::Hold);
-                        self.navigator.update(&self.est, &self.frame, self.now_us, &mut self.events)
+                        self.nav_update()
                     }
                 }
             }
             FlightMode::Takeoff => {
-                let task = self.navigator.update(&self.est, &self.frame, self.now_us, &mut self.events);
-                if self.navigator.takeoff_complete() {
+                let task = self.nav_update();
+                if self.navigator.takeoff_done() {
                     self.enter_mode(FlightMode::Hold);
                 }
                 task
             }
             _ => {
-                let task = self.navigator.update(&self.est, &self.frame, self.now_us, &mut self.events);
+                let task = self.nav_update();
                 if self.mode == FlightMode::Hold && self.landed == LandedState::OnGround {
                     // Armed on the ground in hold: spin at idle, do not lift off.
                     return FlightTask::Idle;
@@ -407,7 +434,7 @@ impl Autopilot {
             LandedState::TakingOff => {
                 if height > LIFTOFF_HEIGHT_M && !matches!(self.mode, FlightMode::Takeoff) {
                     self.landed = LandedState::InAir;
-                } else if self.mode == FlightMode::Takeoff && self.navigator.takeoff_complete() {
+                } else if self.mode == FlightMode::Takeoff && self.navigator.takeoff_done() {
                     self.landed = LandedState::InAir;
                 } else if height > 2.0 * LIFTOFF_HEIGHT_M && !matches!(task, FlightTask::Takeoff { .. }) {
                     self.landed = LandedState::InAir;
@@ -472,7 +499,7 @@ impl VehicleApi for Autopilot {
                 };
                 let r = commander::check_takeoff(&s, rel);
                 if r == CommandResult::Accepted {
-                    self.navigator.set_mode(NavMode::Takeoff { alt_amsl_m: home_alt + rel }, &self.est, &self.frame);
+                    self.nav_set_mode(NavMode::Takeoff { alt_amsl_m: Some(home_alt + rel) });
                     self.mode = FlightMode::Takeoff;
                 }
                 r
@@ -481,8 +508,7 @@ impl VehicleApi for Autopilot {
                 if !self.armed || self.landed == LandedState::OnGround {
                     CommandResult::Denied("Land denied: vehicle not flying".into())
                 } else {
-                    let at = at.map(|(lat, lon)| GeoPoint { lat_deg: lat, lon_deg: lon, alt_amsl_m: 0.0 });
-                    self.navigator.set_mode(NavMode::Land { at }, &self.est, &self.frame);
+                    self.nav_set_mode(NavMode::Land { at });
                     self.mode = FlightMode::Land;
                     CommandResult::Accepted
                 }
@@ -512,10 +538,7 @@ impl VehicleApi for Autopilot {
                         lon_deg: lon_deg.unwrap_or(here.lon_deg),
                         alt_amsl_m: alt_amsl_m.unwrap_or(here.alt_amsl_m),
                     };
-                    if let Some(v) = speed_m_s {
-                        self.navigator.set_cruise_speed(Some(v));
-                    }
-                    self.navigator.set_mode(NavMode::Reposition { target, yaw_rad }, &self.est, &self.frame);
+                    self.nav_set_mode(NavMode::Reposition { target, speed_m_s, yaw_rad });
                     self.mode = FlightMode::Hold;
                     CommandResult::Accepted
                 }
@@ -612,5 +635,33 @@ impl Autopilot {
             tracing::warn!(target: "autopilot", "{why}");
         }
         r
+    }
+}
+
+/// `task` with every position moved by `offset` [m NED] (home-centred → origin-centred).
+fn translate(task: FlightTask, offset: &Vec3) -> FlightTask {
+    if *offset == Vec3::zeros() {
+        return task;
+    }
+    let xy = |p: [f64; 2]| [p[0] + offset.x, p[1] + offset.y];
+    match task {
+        FlightTask::Hold { pos_ned_m, yaw_rad } => FlightTask::Hold { pos_ned_m: pos_ned_m + offset, yaw_rad },
+        FlightTask::Line { from_ned_m, to_ned_m, cruise_m_s, end_m_s, yaw_rad } => FlightTask::Line {
+            from_ned_m: from_ned_m + offset,
+            to_ned_m: to_ned_m + offset,
+            cruise_m_s,
+            end_m_s,
+            yaw_rad,
+        },
+        FlightTask::Takeoff { xy_ned_m, alt_ned_z_m, yaw_rad } => {
+            FlightTask::Takeoff { xy_ned_m: xy(xy_ned_m), alt_ned_z_m: alt_ned_z_m + offset.z, yaw_rad }
+        }
+        FlightTask::Land { xy_ned_m, descent_m_s, yaw_rad } => {
+            FlightTask::Land { xy_ned_m: xy_ned_m.map(xy), descent_m_s, yaw_rad }
+        }
+        FlightTask::Trajectory { pos_ned_m, vel_ned_m_s, accel_ned_m_s2, yaw_rad, yaw_rate_rad_s } => {
+            FlightTask::Trajectory { pos_ned_m: pos_ned_m.map(|p| p + offset), vel_ned_m_s, accel_ned_m_s2, yaw_rad, yaw_rate_rad_s }
+        }
+        other => other,
     }
 }
