@@ -23,13 +23,15 @@ pub struct BatteryStatus {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BatteryConst {
     cells: f64,
-    capacity_mah: f64,
+    inv_capacity: f64,
     /// [Ω] internal resistance.
     pub r_int_ohm: f64,
     /// [A] avionics current.
     pub avionics_a: f64,
     soc: [f64; OCV_TABLE_MAX],
     ocv: [f64; OCV_TABLE_MAX],
+    /// slope of segment j (between points j and j+1) [V per unit SoC]
+    slope: [f64; OCV_TABLE_MAX],
     n: usize,
     cells_u8: u8,
 }
@@ -54,9 +56,14 @@ impl BatteryConst {
         let mut ocv = [0.0; OCV_TABLE_MAX];
         soc[..n].copy_from_slice(&b.ocv_soc[..n]);
         ocv[..n].copy_from_slice(&b.ocv_v_per_cell[..n]);
+        let mut slope = [0.0; OCV_TABLE_MAX];
+        for j in 0..n.saturating_sub(1) {
+            slope[j] = (ocv[j + 1] - ocv[j]) / (soc[j + 1] - soc[j]);
+        }
         BatteryConst {
+            slope,
             cells: f64::from(b.cells),
-            capacity_mah: b.capacity_mah,
+            inv_capacity: 1.0 / b.capacity_mah,
             r_int_ohm: b.internal_resistance_ohm,
             avionics_a: b.avionics_current_a,
             soc,
@@ -69,7 +76,7 @@ impl BatteryConst {
     /// State of charge 0..1.
     #[inline]
     pub fn soc(&self, s: &BatteryState) -> f64 {
-        (1.0 - s.consumed_mah / self.capacity_mah).clamp(0.0, 1.0)
+        (1.0 - s.consumed_mah * self.inv_capacity).clamp(0.0, 1.0)
     }
 
     /// [V] open-circuit voltage of the pack.
@@ -84,7 +91,7 @@ impl BatteryConst {
     #[inline]
     pub fn draw(&self, s: &mut BatteryState, i_a: f64, dt: f64) {
         s.current_a = i_a;
-        s.consumed_mah += i_a * dt / 3.6;
+        s.consumed_mah += i_a * dt * (1.0 / 3.6); // A s -> mAh
         s.voltage_v = (self.ocv_v(s) - self.r_int_ohm * i_a).max(0.0);
     }
 

@@ -38,6 +38,10 @@ pub struct MotorConst {
     pub d: f64,
     /// [N m s/rad] viscous friction f_m.
     pub f: f64,
+    /// 1/L [1/H] (0 for the first-order model).
+    inv_l: f64,
+    /// 1/J [1/(kg m²)].
+    inv_j: f64,
 }
 
 impl MotorConst {
@@ -51,6 +55,12 @@ impl MotorConst {
             j: a.rotors[0].inertia_kg_m2,
             d: a.rotors[0].torque_coeff,
             f: a.motor.friction_n_m_s_rad,
+            inv_l: if a.motor.inductance_h > 0.0 {
+                1.0 / a.motor.inductance_h
+            } else {
+                0.0
+            },
+            inv_j: 1.0 / a.rotors[0].inertia_kg_m2,
         }
     }
 
@@ -62,13 +72,15 @@ impl MotorConst {
             MotorModel::Dc => {
                 let i = s.current_a;
                 // seed 000 electrical and mechanical equations
-                let f1 = (u - self.r_ohm * i - self.kphi * w) / self.l_h;
-                let f2 = (self.kphi * i - self.d * w * w - self.f * w) / self.j;
+                let f1 = (u - self.r_ohm * i - self.kphi * w) * self.inv_l;
+                let f2 = (self.kphi * i - self.d * w * w - self.f * w) * self.inv_j;
                 // A = I - h/2 J_f
-                let a00 = 1.0 + 0.5 * h * self.r_ohm / self.l_h;
-                let a01 = 0.5 * h * self.kphi / self.l_h;
-                let a10 = -0.5 * h * self.kphi / self.j;
-                let a11 = 1.0 + 0.5 * h * (2.0 * self.d * w + self.f) / self.j;
+                let hl = 0.5 * h * self.inv_l;
+                let hj = 0.5 * h * self.inv_j;
+                let a00 = 1.0 + hl * self.r_ohm;
+                let a01 = hl * self.kphi;
+                let a10 = -hj * self.kphi;
+                let a11 = 1.0 + hj * (2.0 * self.d * w + self.f);
                 let det = a00 * a11 - a01 * a10;
                 let b0 = h * f1;
                 let b1 = h * f2;

@@ -158,6 +158,7 @@ impl Plant {
         // --- ESC and motors -------------------------------------------------------------
         let w0 = self.rotor_speed_rad_s();
         let v_batt = self.batt.voltage_v;
+        let inv_vb = 1.0 / v_batt.max(1e-3);
         let mut i_batt = self.batt_c.avionics_a;
         let mut w_dot = [0.0; 4];
         match drive {
@@ -176,7 +177,7 @@ impl Plant {
                     let uk = clean(u[k], 0.0, 1e3);
                     let i_start = m.current_a;
                     self.motor_c.step(m, uk, dt);
-                    i_batt += uk * 0.5 * (i_start + m.current_a) / v_batt.max(1e-3);
+                    i_batt += uk * 0.5 * (i_start + m.current_a) * inv_vb;
                 }
             }
             Drive::Speeds(w) => {
@@ -184,16 +185,17 @@ impl Plant {
                     m.speed_rad_s = clean(w[k], 0.0, 1e5);
                     m.current_a = self.motor_c.steady_current_a(m.speed_rad_s);
                     let u = self.motor_c.kphi * m.speed_rad_s + self.motor_c.r_ohm * m.current_a;
-                    i_batt += u * m.current_a / v_batt.max(1e-3);
+                    i_batt += u * m.current_a * inv_vb;
                 }
             }
         }
         let w1 = self.rotor_speed_rad_s();
+        let inv_dt = 1.0 / dt;
         let mut w_mid = [0.0; 4];
         for k in 0..4 {
             w_mid[k] = 0.5 * (w0[k] + w1[k]);
             if !matches!(drive, Drive::Speeds(_)) {
-                w_dot[k] = (w1[k] - w0[k]) / dt;
+                w_dot[k] = (w1[k] - w0[k]) * inv_dt;
             }
         }
         if let Drive::Speeds(_) = drive {
@@ -226,7 +228,7 @@ impl Plant {
         if self.cfg.ground {
             self.ground_phase();
         }
-        self.accel_ned = (self.body.vel_ned_m_s - v_before) / dt;
+        self.accel_ned = (self.body.vel_ned_m_s - v_before) * inv_dt;
         self.time_s += dt;
     }
 

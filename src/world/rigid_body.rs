@@ -56,6 +56,12 @@ pub struct BodyConst {
     pub rot_drag: Vec3,
     /// [m/s²] gravity, world NED (0, 0, g).
     pub gravity_ned: Vec3,
+    /// True if the inertia tensor is diagonal (fast path).
+    pub diagonal: bool,
+    /// Diagonal of the inertia [kg m²].
+    pub inertia_diag: Vec3,
+    /// Reciprocal of the diagonal [1/(kg m²)].
+    pub inv_inertia_diag: Vec3,
 }
 
 /// Loads held constant over one step (zero-order hold).
@@ -90,6 +96,14 @@ impl BodyConst {
             quad_drag: cda * (0.5 * rho),
             rot_drag: rot,
             gravity_ned: Vec3::new(0.0, 0.0, GRAVITY_M_S2),
+            diagonal: inertia[(0, 1)] == 0.0
+                && inertia[(0, 2)] == 0.0
+                && inertia[(1, 2)] == 0.0
+                && inertia[(1, 0)] == 0.0
+                && inertia[(2, 0)] == 0.0
+                && inertia[(2, 1)] == 0.0,
+            inertia_diag: inertia.diagonal(),
+            inv_inertia_diag: inertia.diagonal().map(|x| 1.0 / x),
         }
     }
 }
@@ -103,7 +117,7 @@ struct S {
 }
 
 /// Rotation matrix body→world of a (possibly not unit) quaternion, normalised on the fly.
-#[inline]
+#[inline(always)]
 pub fn rot_matrix(q: &Quaternion<f64>) -> Mat3 {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
     let s = 2.0 / (w * w + x * x + y * y + z * z);
@@ -123,26 +137,42 @@ pub fn rot_matrix(q: &Quaternion<f64>) -> Mat3 {
     )
 }
 
-#[inline]
+#[inline(always)]
 fn deriv(c: &BodyConst, l: &BodyLoad, s: &S) -> S {
     let r = rot_matrix(&s.q);
-    let v_air = r.transpose() * (s.v - l.wind_ned_m_s);
+    let v_air = r.tr_mul(&(s.v - l.wind_ned_m_s));
     let drag = -c.lin_drag.component_mul(&v_air)
         - c.quad_drag
             .component_mul(&v_air.component_mul(&v_air.abs()));
     let acc = c.gravity_ned + r * (l.force_frd_n + drag) * c.inv_mass;
-    let qd = s.q * Quaternion::new(0.0, s.w.x, s.w.y, s.w.z) * 0.5;
-    let h = c.inertia * s.w + l.rotor_momentum_frd;
-    let m = l.moment_frd_n_m - c.rot_drag.component_mul(&s.w) - s.w.cross(&h);
+    // seed 000: q' = 1/2 q o (0, Omega), written out
+    let (qw, qx, qy, qz) = (s.q.w, s.q.i, s.q.j, s.q.k);
+    let (p, q, rr) = (0.5 * s.w.x, 0.5 * s.w.y, 0.5 * s.w.z);
+    let qd = Quaternion::new(
+        -qx * p - qy * q - qz * rr,
+        qw * p + qy * rr - qz * q,
+        qw * q + qz * p - qx * rr,
+        qw * rr + qx * q - qy * p,
+    );
+    // seed 001 (4-14) with the rotor momentum (4-18): I W' = M - W x (I W + h)
+    let wd = if c.diagonal {
+        let iw = c.inertia_diag.component_mul(&s.w) + l.rotor_momentum_frd;
+        let m = l.moment_frd_n_m - c.rot_drag.component_mul(&s.w) - s.w.cross(&iw);
+        m.component_mul(&c.inv_inertia_diag)
+    } else {
+        let iw = c.inertia * s.w + l.rotor_momentum_frd;
+        let m = l.moment_frd_n_m - c.rot_drag.component_mul(&s.w) - s.w.cross(&iw);
+        c.inv_inertia * m
+    };
     S {
         p: s.v,
         v: acc,
         q: qd,
-        w: c.inv_inertia * m,
+        w: wd,
     }
 }
 
-#[inline]
+#[inline(always)]
 fn add(s: &S, k: &S, h: f64) -> S {
     S {
         p: s.p + k.p * h,
@@ -155,7 +185,7 @@ fn add(s: &S, k: &S, h: f64) -> S {
 /// Air-relative velocity [m/s] in body FRD for a state and a wind.
 #[inline]
 pub fn air_velocity_frd(b: &BodyState, wind_ned: &Vec3) -> Vec3 {
-    b.att.inverse_transform_vector(&(b.vel_ned_m_s - wind_ned))
+    rot_matrix(b.att.quaternion()).tr_mul(&(b.vel_ned_m_s - wind_ned))
 }
 
 /// One classical RK4 step of `dt` [s]; the quaternion is renormalised at the end.
@@ -176,7 +206,7 @@ pub fn rk4_step(c: &BodyConst, l: &BodyLoad, b: &BodyState, dt: f64) -> BodyStat
     BodyState {
         pos_ned_m: s0.p + (k1.p + (k2.p + k3.p) * 2.0 + k4.p) * h6,
         vel_ned_m_s: s0.v + (k1.v + (k2.v + k3.v) * 2.0 + k4.v) * h6,
-        att: Quat::new_normalize(q),
+        att: Quat::new_unchecked(q * (1.0 / q.norm())),
         rate_frd_rad_s: s0.w + (k1.w + (k2.w + k3.w) * 2.0 + k4.w) * h6,
     }
 }

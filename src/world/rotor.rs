@@ -28,6 +28,10 @@ pub struct BladeConst {
     pub ct_h: f64,
     /// seed 002 (17) C_MQ/(σa) at hover.
     pub cq_h: f64,
+    /// 1 / ct_h.
+    pub inv_ct_h: f64,
+    /// 1 / cq_h.
+    pub inv_cq_h: f64,
 }
 
 impl BladeConst {
@@ -50,6 +54,8 @@ impl BladeConst {
             lambda_h,
             ct_h: ct_h.max(1e-6),
             cq_h: cq_h.max(1e-9),
+            inv_ct_h: 1.0 / ct_h.max(1e-6),
+            inv_cq_h: 1.0 / cq_h.max(1e-9),
         }
     }
 }
@@ -90,39 +96,41 @@ pub fn rotor_wrench(
         if let Some(b) = blade {
             let omega_r = wi * b.radius_m;
             if omega_r > 1.0 {
+                let inv_or = 1.0 / omega_r;
                 // Hub velocity relative to the air, body FRD.
                 let v_hub = v_air_frd + rate_frd.cross(&r.position_frd_m);
-                let v_ip = (v_hub.x * v_hub.x + v_hub.y * v_hub.y).sqrt();
-                let mu = v_ip / omega_r; // advance ratio
-                                         // inflow ratio: hover induced inflow + climb inflow (air through the disc downwards)
-                let lambda = b.lambda_h - v_hub.z / omega_r;
+                let v_ip2 = v_hub.x * v_hub.x + v_hub.y * v_hub.y;
+                let v_ip = v_ip2.sqrt();
+                let mu = v_ip * inv_or; // advance ratio
+                let mu2 = v_ip2 * inv_or * inv_or;
+                // inflow ratio: hover induced inflow + climb inflow (air through the disc downwards)
+                let lambda = b.lambda_h - v_hub.z * inv_or;
                 let (t0, tw) = (b.theta0, b.theta_tw);
-                let mu2 = mu * mu;
+                let base = t0 / 6.0 - tw / 8.0;
                 // seed 002 (15)
-                let ct = (1.0 / 6.0 + mu2 / 4.0) * t0 - (1.0 + mu2) * tw / 8.0 - lambda / 4.0;
+                // (1/6 + mu^2/4) theta0 - (1 + mu^2) theta_tw/8 - lambda/4
+                let ct = base + mu2 * (t0 / 4.0 - tw / 8.0) - lambda / 4.0;
                 // seed 002 (16)
-                let ch = mu * b.cd_over_a / 4.0 + 0.25 * lambda * mu * (t0 - 0.5 * tw);
+                let ch = mu * (b.cd_over_a / 4.0 + 0.25 * lambda * (t0 - 0.5 * tw));
                 // seed 002 (17)
-                let cq =
-                    (1.0 + mu2) * b.cd_over_a / 8.0 + lambda * (t0 / 6.0 - tw / 8.0 - lambda / 4.0);
+                let cq = (1.0 + mu2) * b.cd_over_a / 8.0 + lambda * (base - lambda / 4.0);
                 // seed 002 (18)
-                let cr = mu * (t0 / 6.0 - tw / 8.0 - lambda / 8.0);
-                let thrust = kw2 * (ct / b.ct_h).max(0.0);
-                let torque = dw2 * (cq / b.cq_h).max(0.0);
-                let h = kw2 * ch / b.ct_h;
-                let m_roll = kw2 * b.radius_m * cr / b.ct_h;
+                let cr = mu * (base - lambda / 8.0);
+                let thrust = kw2 * (ct * b.inv_ct_h).max(0.0);
+                let torque = dw2 * (cq * b.inv_cq_h).max(0.0);
                 f.z = -thrust;
                 m_local.z = -r.spin * torque;
                 if v_ip > 1e-9 {
-                    let ux = v_hub.x / v_ip;
-                    let uy = v_hub.y / v_ip;
+                    let s = kw2 * b.inv_ct_h / v_ip;
+                    let h_over_v = ch * s;
+                    let m_over_v = b.radius_m * cr * s * r.spin;
                     // H-force opposes the in-plane motion of the hub.
-                    f.x = -h * ux;
-                    f.y = -h * uy;
+                    f.x = -h_over_v * v_hub.x;
+                    f.y = -h_over_v * v_hub.y;
                     // Advancing blade lifts more: moment about the direction of motion,
                     // sign by spin (CW rotor moving forward rolls right).
-                    m_local.x += r.spin * m_roll * ux;
-                    m_local.y += r.spin * m_roll * uy;
+                    m_local.x += m_over_v * v_hub.x;
+                    m_local.y += m_over_v * v_hub.y;
                 }
             }
         }
