@@ -1,13 +1,17 @@
 //! Criterion benchmarks of the plant: one physics step, one simulated second at 1 kHz.
-//! `cargo bench --bench step`
-use criterion::{criterion_group, Criterion};
+//!
+//! `cargo bench --bench step`; `QUADSITL_BENCH_STEPS=1000000 perf stat -e task-clock
+//! target/release/deps/step-*` runs a fixed number of steps for CPU-time counting (the
+//! machine is shared, so wall-clock criterion figures include other processes' load).
+use criterion::{criterion_group, BatchSize, Criterion};
 use quadsitl::world::{Airframe, Plant, PlantConfig, WindConfig};
 use std::hint::black_box;
 
+/// A vehicle hovering in free flight (no ground: the bench must not land or crash).
 fn hovering_plant(gusts: bool) -> Plant {
     let af = Airframe::x650();
     let cfg = PlantConfig {
-        ground: false, // free flight: the bench must not land, tumble or crash
+        ground: false,
         wind: if gusts {
             WindConfig::from_speed_direction(5.0, 270.0, 2.0)
         } else {
@@ -22,49 +26,50 @@ fn hovering_plant(gusts: bool) -> Plant {
 }
 
 fn plant_step(c: &mut Criterion) {
-    let mut p = hovering_plant(false);
     let cmd = [Airframe::x650().hover_command_full_battery(); 4];
-    c.bench_function("plant_step_1khz", |b| {
-        b.iter(|| {
-            p.step(black_box(&cmd), black_box(1e-3));
-        })
-    });
-    let mut p = hovering_plant(true);
-    c.bench_function("plant_step_1khz_gusts", |b| {
-        b.iter(|| {
-            p.step(black_box(&cmd), black_box(1e-3));
-        })
-    });
-    let mut p = hovering_plant(false);
-    c.bench_function("plant_one_simulated_second", |b| {
-        b.iter(|| {
-            for _ in 0..1000 {
-                p.step(black_box(&cmd), 1e-3);
-            }
-            // keep it in the air for the next iteration
-            let mut s = *p.body();
-            s.pos_ned_m.z = -10.0;
-            s.vel_ned_m_s = quadsitl::Vec3::zeros();
-            p.set_body(s);
-        })
+    for (name, gusts) in [("plant_step_1khz", false), ("plant_step_1khz_gusts", true)] {
+        let template = hovering_plant(gusts);
+        // a fresh copy of the hovering plant for each batch of steps (copy not timed)
+        c.bench_function(name, |b| {
+            b.iter_batched_ref(
+                || template.clone(),
+                |p| p.step(black_box(&cmd), black_box(1e-3)),
+                BatchSize::SmallInput,
+            )
+        });
+    }
+    let template = hovering_plant(false);
+    c.bench_function("plant_one_simulated_second_1khz", |b| {
+        b.iter_batched_ref(
+            || template.clone(),
+            |p| {
+                for _ in 0..1000 {
+                    p.step(black_box(&cmd), 1e-3);
+                }
+            },
+            BatchSize::SmallInput,
+        )
     });
 }
 
 criterion_group!(benches, plant_step);
 
-/// `QUADSITL_BENCH_STEPS=N` runs N plant steps and exits (for `perf stat`, which counts
-/// CPU cycles and is immune to other processes sharing the machine); otherwise criterion.
+/// `QUADSITL_BENCH_STEPS=N` runs N hovering plant steps and exits; otherwise criterion.
 fn main() {
     if let Some(n) = std::env::var("QUADSITL_BENCH_STEPS")
         .ok()
         .and_then(|s| s.parse::<u64>().ok())
     {
-        let mut p = hovering_plant(false);
         let cmd = [Airframe::x650().hover_command_full_battery(); 4];
-        for _ in 0..n {
+        let template = hovering_plant(false);
+        let mut p = template.clone();
+        for j in 0..n {
             p.step(black_box(&cmd), black_box(1e-3));
+            if j % 100_000 == 99_999 {
+                p = template.clone(); // stay near the hover point
+            }
         }
-        println!("{n} steps, final z {:.3} m", p.body().pos_ned_m.z);
+        println!("{n} steps, z {:.3} m", p.body().pos_ned_m.z);
         return;
     }
     benches();
