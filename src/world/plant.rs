@@ -7,12 +7,18 @@
 //! Euler terms are evaluated at every RK4 stage. Nothing here allocates.
 
 use super::airframe::Airframe;
-use super::battery::{BatteryConst, BatteryState, BatteryStatus};
-use super::environment::{air_density_kg_m3, Wind, WindConfig};
-use super::ground::GroundContact;
+use super::battery::{BatteryConst, BatteryState};
+use super::environment::{air_density_kg_m3, Wind};
 use super::motor::{MotorConst, MotorState};
-use super::rigid_body::{air_velocity_frd, rk4_step, BodyConst, BodyLoad, BodyState};
-use super::rotor::{rotor_wrench, BladeConst, RotorWrench};
+use super::rigid_body::{air_velocity_frd, rk4_step, BodyConst, BodyLoad};
+use super::rotor::{rotor_wrench, BladeConst};
+
+// The plant's interface types, importable from here as well as from `world`.
+pub use super::battery::BatteryStatus;
+pub use super::environment::WindConfig;
+pub use super::ground::GroundContact;
+pub use super::rigid_body::BodyState;
+pub use super::rotor::RotorWrench;
 use crate::{Quat, Vec3, GRAVITY_M_S2};
 
 /// How the plant is set up.
