@@ -8,7 +8,12 @@ fn main() {
         let (k, v) = kv.split_once('=').unwrap();
         p.set(k, v.parse().unwrap()).unwrap();
     }
-    println!("mass {} hover w {} wmax {}", a.mass_kg, a.hover_rotor_speed_rad_s(), a.max_rotor_speed_rad_s);
+    println!(
+        "mass {} hover w {} wmax {}",
+        a.mass_kg,
+        a.hover_rotor_speed_rad_s(),
+        a.max_rotor_speed_rad_s
+    );
     let (rms, tr) = hover(&a, &p, Vec3::zeros(), 0.0, 30.0);
     println!("hover calm rms {rms:.4} nan {}", tr.any_nan());
     let (rms, _) = hover(&a, &p, Vec3::new(0.0, 5.0, 0.0), 1.5, 30.0);
@@ -25,4 +30,8 @@ fn main() {
     println!("line wind {r:?}");
     let (e, _) = yaw_turn(&a, &p, std::f64::consts::FRAC_PI_2, 6.0);
     println!("yaw err {e:.3}");
+    let (r, _) = takeoff_land(&a, &p);
+    println!("tko/land {r:?}");
 }
+#[allow(dead_code)]
+fn x() {}

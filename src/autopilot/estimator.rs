@@ -52,7 +52,13 @@ impl Default for Estimator {
 impl Estimator {
     /// A new estimator; it initialises itself from the first sample.
     pub fn new() -> Self {
-        Self { est: StateEstimate::default(), last_us: None, mag_ref_ned: mag_reference_ned(), fixed: false, baro_zero_z_m: None }
+        Self {
+            est: StateEstimate::default(),
+            last_us: None,
+            mag_ref_ned: mag_reference_ned(),
+            fixed: false,
+            baro_zero_z_m: None,
+        }
     }
 
     /// The latest estimate.
@@ -62,7 +68,12 @@ impl Estimator {
 
     /// Fold in one sensor sample and return the new estimate.
     pub fn update(&mut self, s: &SensorSample) -> StateEstimate {
-        let valid = s.gyro_frd_rad_s.iter().chain(s.accel_frd_m_s2.iter()).chain(s.mag_frd.iter()).all(|v| v.is_finite());
+        let valid = s
+            .gyro_frd_rad_s
+            .iter()
+            .chain(s.accel_frd_m_s2.iter())
+            .chain(s.mag_frd.iter())
+            .all(|v| v.is_finite());
         if !valid {
             self.est.time_us = s.time_us;
             return self.est;
@@ -89,12 +100,21 @@ impl Estimator {
         e.accel_ned_m_s2 += (a - e.accel_ned_m_s2) * k_a;
         // Heading from the magnetometer: compare horizontal projections.
         let m_ned = e.att * s.mag_frd;
-        let (mh, rh) = (Vec3::new(m_ned.x, m_ned.y, 0.0), Vec3::new(self.mag_ref_ned.x, self.mag_ref_ned.y, 0.0));
+        let (mh, rh) = (
+            Vec3::new(m_ned.x, m_ned.y, 0.0),
+            Vec3::new(self.mag_ref_ned.x, self.mag_ref_ned.y, 0.0),
+        );
         if mh.norm() > 0.1 && rh.norm() > 0.1 {
             let err = mh.normalize().cross(&rh.normalize()).z;
             e.att = Quat::from_scaled_axis(Vec3::new(0.0, 0.0, K_MAG * err * dt)) * e.att;
         }
-        if let Some(g) = s.gps.filter(|g| g.fix && g.pos_ned_m.iter().chain(g.vel_ned_m_s.iter()).all(|v| v.is_finite())) {
+        if let Some(g) = s.gps.filter(|g| {
+            g.fix
+                && g.pos_ned_m
+                    .iter()
+                    .chain(g.vel_ned_m_s.iter())
+                    .all(|v| v.is_finite())
+        }) {
             if !self.fixed {
                 self.fixed = true;
                 e.pos_ned_m = g.pos_ned_m;
@@ -120,7 +140,10 @@ impl Estimator {
             }
             e.gps_fix = true;
         }
-        if let Some(z0) = self.baro_zero_z_m.filter(|_| s.baro_fresh && s.baro_alt_m.is_finite()) {
+        if let Some(z0) = self
+            .baro_zero_z_m
+            .filter(|_| s.baro_fresh && s.baro_alt_m.is_finite())
+        {
             let dz = z0 - s.baro_alt_m - e.pos_ned_m.z;
             e.pos_ned_m.z += dz * K_BARO;
         }
@@ -134,7 +157,10 @@ impl Estimator {
         self.last_us = Some(s.time_us);
         let f = s.accel_frd_m_s2;
         let (roll, pitch) = if f.norm() > 1.0 {
-            ((-f.y).atan2(-f.z), f.x.atan2((f.y * f.y + f.z * f.z).sqrt()))
+            (
+                (-f.y).atan2(-f.z),
+                f.x.atan2((f.y * f.y + f.z * f.z).sqrt()),
+            )
         } else {
             (0.0, 0.0)
         };

@@ -160,7 +160,8 @@ impl Sensors {
             time_us
         });
         let c = self.cfg;
-        let gyro_frd_rad_s = body.rate_frd_rad_s + c.gyro_bias_frd_rad_s + self.n3(c.gyro_noise_rad_s);
+        let gyro_frd_rad_s =
+            body.rate_frd_rad_s + c.gyro_bias_frd_rad_s + self.n3(c.gyro_noise_rad_s);
         let accel_frd_m_s2 = plant.specific_force_frd_m_s2() + self.n3(c.accel_noise_m_s2);
         let att: Quat = body.att;
         let mag = att.inverse() * self.mag_ned + self.n3(c.mag_noise);
@@ -168,7 +169,11 @@ impl Sensors {
         let gps = if time_us >= self.next_gps_us {
             self.next_gps_us += (1e6 / c.gps_rate_hz.max(0.1)) as u64;
             let fix = (time_us - start) as f64 * 1e-6 >= c.gps_fix_delay_s;
-            let e = Vec3::new(self.n() * c.gps_pos_noise_h_m, self.n() * c.gps_pos_noise_h_m, self.n() * c.gps_pos_noise_v_m);
+            let e = Vec3::new(
+                self.n() * c.gps_pos_noise_h_m,
+                self.n() * c.gps_pos_noise_h_m,
+                self.n() * c.gps_pos_noise_v_m,
+            );
             let ev = self.n3(c.gps_vel_noise_m_s);
             Some(GpsSample {
                 pos_ned_m: body.pos_ned_m + e,
@@ -186,6 +191,14 @@ impl Sensors {
             self.next_baro_us += (1e6 / c.baro_rate_hz.max(0.1)) as u64;
             self.baro_alt_m = self.start_z_m - body.pos_ned_m.z + self.n() * c.baro_noise_m;
         }
-        SensorSample { time_us, gyro_frd_rad_s, accel_frd_m_s2, gps, baro_alt_m: self.baro_alt_m, baro_fresh, mag_frd }
+        SensorSample {
+            time_us,
+            gyro_frd_rad_s,
+            accel_frd_m_s2,
+            gps,
+            baro_alt_m: self.baro_alt_m,
+            baro_fresh,
+            mag_frd,
+        }
     }
 }

@@ -34,7 +34,12 @@ pub struct ClosedLoop {
 impl ClosedLoop {
     /// A vehicle standing on the ground at the origin (if `plant_cfg.ground`), stepped
     /// every `dt_us` [µs] (1000 = 1 kHz).
-    pub fn new(airframe: &Airframe, plant_cfg: PlantConfig, sensor_cfg: SensorConfig, dt_us: u64) -> Self {
+    pub fn new(
+        airframe: &Airframe,
+        plant_cfg: PlantConfig,
+        sensor_cfg: SensorConfig,
+        dt_us: u64,
+    ) -> Self {
         let params = ParamStore::default();
         let plant = Plant::new(airframe, plant_cfg);
         let mut controller = Controller::new(airframe, &params);
@@ -56,10 +61,19 @@ impl ClosedLoop {
 
     /// A vehicle hovering level at `pos_ned_m` (rotors at hover speed, GPS fixed from the
     /// first sample, controller airborne), stepped every `dt_us`.
-    pub fn hovering(airframe: &Airframe, plant_cfg: PlantConfig, mut sensor_cfg: SensorConfig, dt_us: u64, pos_ned_m: Vec3) -> Self {
+    pub fn hovering(
+        airframe: &Airframe,
+        plant_cfg: PlantConfig,
+        mut sensor_cfg: SensorConfig,
+        dt_us: u64,
+        pos_ned_m: Vec3,
+    ) -> Self {
         sensor_cfg.gps_fix_delay_s = 0.0;
         let mut plant = Plant::new(airframe, plant_cfg);
-        plant.set_body(BodyState { pos_ned_m, ..Default::default() });
+        plant.set_body(BodyState {
+            pos_ned_m,
+            ..Default::default()
+        });
         let w = airframe.hover_rotor_speed_rad_s();
         plant.set_rotor_speeds(&[w; 4]);
         let params = ParamStore::default();
@@ -140,9 +154,19 @@ pub fn step_metrics(samples: &[(f64, f64)], y0: f64, y1: f64) -> StepMetrics {
             settle = w[1].0;
         }
     }
-    let t10 = samples.iter().find(|s| frac(s.1) >= 0.1).map_or(f64::INFINITY, |s| s.0);
-    let t90 = samples.iter().find(|s| frac(s.1) >= 0.9).map_or(f64::INFINITY, |s| s.0);
-    StepMetrics { overshoot, settle_2pct_s: settle - t0, rise_10_90_s: t90 - t10 }
+    let t10 = samples
+        .iter()
+        .find(|s| frac(s.1) >= 0.1)
+        .map_or(f64::INFINITY, |s| s.0);
+    let t90 = samples
+        .iter()
+        .find(|s| frac(s.1) >= 0.9)
+        .map_or(f64::INFINITY, |s| s.0);
+    StepMetrics {
+        overshoot,
+        settle_2pct_s: settle - t0,
+        rise_10_90_s: t90 - t10,
+    }
 }
 
 #[cfg(test)]
@@ -152,7 +176,10 @@ mod tests {
     #[test]
     fn metrics_of_a_known_response() {
         // First-order y = 1 − e^(−t/τ), τ = 1 s: 10-90 % rise = τ ln 9, 2 % settle = τ ln 50.
-        let s: Vec<(f64, f64)> = (0..20_000).map(|k| k as f64 * 1e-3).map(|t| (t, 1.0 - (-t).exp())).collect();
+        let s: Vec<(f64, f64)> = (0..20_000)
+            .map(|k| k as f64 * 1e-3)
+            .map(|t| (t, 1.0 - (-t).exp()))
+            .collect();
         let m = step_metrics(&s, 0.0, 1.0);
         assert!(m.overshoot.abs() < 1e-12);
         assert!((m.rise_10_90_s - 9f64.ln()).abs() < 2e-3, "{m:?}");

@@ -108,6 +108,9 @@ mod tests {
         assert_eq!(v.z, g.z_vel_max_dn_m_s);
         let s = slew_xy(Some(Vec3::zeros()), Vec3::new(3.0, 4.0, 1.0), 5.0, 0.1);
         assert!((s - Vec3::new(0.3, 0.4, 1.0)).norm() < 1e-12);
-        assert_eq!(slew_xy(None, Vec3::new(3.0, 4.0, 1.0), 5.0, 0.1), Vec3::new(3.0, 4.0, 1.0));
+        assert_eq!(
+            slew_xy(None, Vec3::new(3.0, 4.0, 1.0), 5.0, 0.1),
+            Vec3::new(3.0, 4.0, 1.0)
+        );
     }
 }

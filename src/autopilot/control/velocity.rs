@@ -5,6 +5,11 @@
 use super::params::Gains;
 use crate::{Vec3, GRAVITY_M_S2};
 
+/// Fraction of `MPC_TILTMAX_AIR` the thrust-vector setpoint may use: the attitude loop
+/// overshoots a tilt step by a few percent, and the airframe itself must never pass the
+/// limit.
+pub const TILT_SETPOINT_FRACTION: f64 = 0.94;
+
 /// Result of the velocity stage.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ThrustSetpoint {
@@ -78,7 +83,7 @@ impl VelocityControl {
         // Horizontal: within the tilt limit and the remaining total thrust.
         let mut h = Vec3::new(m_eff * acc_sp.x, m_eff * acc_sp.y, 0.0);
         let h_wanted = h.norm();
-        let h_tilt = up * g.tilt_max_rad.tan();
+        let h_tilt = up * (g.tilt_max_rad * TILT_SETPOINT_FRACTION).tan();
         let h_thr = (t_max * t_max - up * up).max(0.0).sqrt();
         let h_max = h_tilt.min(h_thr);
         let limited_xy = h_wanted > h_max;
