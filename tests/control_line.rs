@@ -17,7 +17,14 @@ fn line_200m_at_10m_s_calm_cross_track_below_1m() {
 
 #[test]
 fn line_200m_at_10m_s_in_5m_s_crosswind_below_2_5m() {
-    let (r, tr) = line(&Airframe::x650(), &ParamStore::default(), 200.0, 10.0, Vec3::new(0.0, 5.0, 0.0), 1.0);
+    let (r, tr) = line(
+        &Airframe::x650(),
+        &ParamStore::default(),
+        200.0,
+        10.0,
+        Vec3::new(0.0, 5.0, 0.0),
+        1.0,
+    );
     println!("line crosswind: {r:?}");
     assert!(r.max_cross_track_m <= 2.5, "{r:?}");
     assert!(r.final_error_m < 0.5, "{r:?}");

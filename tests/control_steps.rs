@@ -8,7 +8,10 @@ use quadsitl::Vec3;
 fn horizontal_10m_step_overshoot_and_settling() {
     let p = ParamStore::default();
     let (m, tr) = position_step(&Airframe::x650(), &p, Vec3::new(10.0, 0.0, 0.0), 12.0);
-    println!("10 m step: {m:?}, max tilt {:.1} deg", tr.max_tilt_rad().to_degrees());
+    println!(
+        "10 m step: {m:?}, max tilt {:.1} deg",
+        tr.max_tilt_rad().to_degrees()
+    );
     assert!(m.overshoot <= 0.10, "overshoot {}", m.overshoot);
     assert!(m.settle_2pct_s <= 6.0, "settle {}", m.settle_2pct_s);
     assert!(tr.max_tilt_rad() <= p.get("MPC_TILTMAX_AIR").to_radians());
@@ -17,7 +20,12 @@ fn horizontal_10m_step_overshoot_and_settling() {
 
 #[test]
 fn climb_5m_step_overshoot_and_settling() {
-    let (m, tr) = position_step(&Airframe::x650(), &ParamStore::default(), Vec3::new(0.0, 0.0, -5.0), 10.0);
+    let (m, tr) = position_step(
+        &Airframe::x650(),
+        &ParamStore::default(),
+        Vec3::new(0.0, 0.0, -5.0),
+        10.0,
+    );
     println!("5 m climb: {m:?}");
     assert!(m.overshoot <= 0.05, "overshoot {}", m.overshoot);
     assert!(m.settle_2pct_s <= 5.0, "settle {}", m.settle_2pct_s);
@@ -26,7 +34,12 @@ fn climb_5m_step_overshoot_and_settling() {
 
 #[test]
 fn roll_20deg_step_rise_and_overshoot() {
-    let (m, tr) = roll_step(&Airframe::x650(), &ParamStore::default(), 20f64.to_radians(), 1.5);
+    let (m, tr) = roll_step(
+        &Airframe::x650(),
+        &ParamStore::default(),
+        20f64.to_radians(),
+        1.5,
+    );
     println!("20 deg roll step: {m:?}");
     assert!(m.rise_10_90_s <= 0.3, "rise {}", m.rise_10_90_s);
     assert!(m.overshoot <= 0.15, "overshoot {}", m.overshoot);

@@ -89,7 +89,7 @@ impl Estimator {
         let e = &mut self.est;
         // Attitude propagation: body rate integrated on the right.
         let w = s.gyro_frd_rad_s;
-        e.att = e.att * Quat::from_scaled_axis(w * dt);
+        e.att *= Quat::from_scaled_axis(w * dt);
         e.rate_frd_rad_s = w;
         // Strapdown: a = R·f + g (seed 001 (4-19)).
         let f_ned = e.att * s.accel_frd_m_s2;

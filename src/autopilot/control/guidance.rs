@@ -10,6 +10,8 @@ use crate::{Quat, Vec3};
 
 /// Stick deadzone around centre (fraction of full deflection).
 const STICK_DEADZONE: f64 = 0.05;
+/// [m/s] horizontal speed below which released sticks capture the hold point.
+const BRAKE_CAPTURE_M_S: f64 = 0.3;
 
 /// How the heading setpoint moves.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -291,9 +293,17 @@ impl Guidance {
                     StickMode::Position => {
                         let mut sp = self.stick_vertical(g, throttle, est);
                         let (r, p) = (deadzone(roll), deadzone(pitch));
-                        if r == 0.0 && p == 0.0 {
+                        let speed_xy = est.vel_ned_m_s.x.hypot(est.vel_ned_m_s.y);
+                        if r == 0.0
+                            && p == 0.0
+                            && (self.hold_ned_m.is_some() || speed_xy < BRAKE_CAPTURE_M_S)
+                        {
+                            // Sticks centred and (nearly) stopped: hold this point.
                             let h = *self.hold_ned_m.get_or_insert(est.pos_ned_m);
                             sp.pos_xy_m = Some([h.x, h.y]);
+                        } else if r == 0.0 && p == 0.0 {
+                            // Sticks just released: brake first (velocity 0), capture later.
+                            sp.pos_xy_m = None;
                         } else {
                             self.hold_ned_m = None;
                             let psi = est.yaw_rad();

@@ -87,7 +87,7 @@ pub fn record(cl: &mut ClosedLoop, task: &FlightTask, duration_s: f64, every: us
     let mut trace = Trace::default();
     let mut k = 0usize;
     cl.run(task, duration_s, |c| {
-        if k % every.max(1) == 0 {
+        if k.is_multiple_of(every.max(1)) {
             trace.rows.push(row(c, t0));
         }
         k += 1;
@@ -316,16 +316,29 @@ pub struct TakeoffLandResult {
 /// Ground start, `Takeoff` to 10 m, 5 s hold, `Land` in place.
 pub fn takeoff_land(airframe: &Airframe, params: &ParamStore) -> (TakeoffLandResult, Trace) {
     use crate::world::GroundContact;
-    let mut cl = ClosedLoop::new(airframe, PlantConfig::default(), SensorConfig::default(), DT_US);
+    let mut cl = ClosedLoop::new(
+        airframe,
+        PlantConfig::default(),
+        SensorConfig::default(),
+        DT_US,
+    );
     cl.controller.apply_params(params);
     // Wait for the GPS fix on the ground, motors idle.
     cl.run(&FlightTask::Idle, 1.0, |_| {});
     cl.controller.reset();
-    let tko = FlightTask::Takeoff { xy_ned_m: [0.0, 0.0], alt_ned_z_m: -10.0, yaw_rad: None };
+    let tko = FlightTask::Takeoff {
+        xy_ned_m: [0.0, 0.0],
+        alt_ned_z_m: -10.0,
+        yaw_rad: None,
+    };
     let mut tr = record(&mut cl, &tko, 15.0, 10);
     let max_climb_m_s = tr.rows.iter().map(|r| -r.vel_ned_m_s.z).fold(0.0, f64::max);
     let max_height_m = tr.rows.iter().map(|r| -r.pos_ned_m.z).fold(0.0, f64::max);
-    let land = FlightTask::Land { xy_ned_m: None, descent_m_s: 1.0, yaw_rad: None };
+    let land = FlightTask::Land {
+        xy_ned_m: None,
+        descent_m_s: 1.0,
+        yaw_rad: None,
+    };
     let t0 = tr.rows.last().map_or(0.0, |r| r.t_s);
     let rec = record(&mut cl, &land, 30.0, 10);
     let mut max_descent_m_s: f64 = 0.0;
@@ -342,7 +355,10 @@ pub fn takeoff_land(airframe: &Airframe, params: &ParamStore) -> (TakeoffLandRes
     let motors_off = cl.out.motor_cmd.iter().all(|m| *m == 0.0);
     // The controller cuts the motors the moment its land detector fires.
     let landed_at = if cl.controller.landed_detected() {
-        rec.rows.iter().find(|r| r.motor_cmd.iter().all(|m| *m == 0.0)).map(|r| r.t_s)
+        rec.rows
+            .iter()
+            .find(|r| r.motor_cmd.iter().all(|m| *m == 0.0))
+            .map(|r| r.t_s)
     } else {
         None
     };
