@@ -70,7 +70,7 @@ impl std::error::Error for ParamError {}
 
 /// The declarations of every module, in MAVLink index order.
 pub fn all() -> Vec<&'static ParamDef> {
-    let tables: &[&[ParamDef]] = &[SYSTEM];
+    let tables: &[&[ParamDef]] = &[SYSTEM, crate::autopilot::navigator::PARAMS];
     tables.iter().flat_map(|t| t.iter()).collect()
 }
 

@@ -1,0 +1,256 @@
+//! The step machine: one tick of whatever the navigator is doing.
+
+use super::{guidance, AfterClimb, AfterFly, Ctx, NavMode, Navigator, Step};
+use crate::autopilot::command::GeoPoint;
+use crate::autopilot::control::FlightTask;
+use crate::autopilot::status::MissionState;
+
+/// [m/s] below this speed the vehicle counts as still (landing detection).
+const STILL_M_S: f64 = 0.15;
+/// [s] still for this long during a landing = touchdown (when the caller's land detector
+/// has not said so first).
+const STILL_FOR_S: f64 = 1.0;
+/// At most this many instantaneous steps (DO items, reached items) per tick.
+const MAX_STEPS_PER_TICK: usize = 64;
+
+impl Navigator {
+    /// Run steps until one yields a task.
+    pub(super) fn run(&mut self, c: &Ctx) -> FlightTask {
+        for _ in 0..MAX_STEPS_PER_TICK {
+            if let Some(task) = self.tick_step(c) {
+                return task;
+            }
+        }
+        // A loop of DO items with no flight between them: hold and continue next tick.
+        FlightTask::Hold {
+            pos_ned_m: c.pos,
+            yaw_rad: None,
+        }
+    }
+
+    fn braking_geo(&self, c: &Ctx) -> GeoPoint {
+        c.frame.to_geo(&guidance::braking_point(
+            &c.pos,
+            &c.vel,
+            self.cfg.acc_hor_m_s2,
+        ))
+    }
+
+    /// One step: `Some(task)` to fly now, `None` when the step changed and must run again.
+    fn tick_step(&mut self, c: &Ctx) -> Option<FlightTask> {
+        match self.step {
+            Step::Start => {
+                if self.mode != NavMode::Mission {
+                    self.step = Step::HoldHere;
+                } else {
+                    self.begin_item(c);
+                }
+                None
+            }
+            Step::Next => {
+                if self.mode != NavMode::Mission {
+                    self.step = Step::HoldHere;
+                } else {
+                    self.advance(c);
+                }
+                None
+            }
+            Step::HoldHere => {
+                self.step = Step::Hold {
+                    at: self.braking_geo(c),
+                    yaw_rad: None,
+                };
+                None
+            }
+            Step::Climb {
+                from,
+                to,
+                yaw_rad,
+                from_ground,
+                then,
+            } => {
+                let target = c.frame.to_ned(&to);
+                if c.geo.alt_amsl_m >= to.alt_amsl_m - self.cfg.alt_rad_m {
+                    self.on_ground = false;
+                    self.climbed(c, to, yaw_rad, then);
+                    return None;
+                }
+                if from_ground {
+                    Some(FlightTask::Takeoff {
+                        xy_ned_m: [target.x, target.y],
+                        alt_ned_z_m: target.z,
+                        yaw_rad,
+                    })
+                } else {
+                    Some(FlightTask::Line {
+                        from_ned_m: c.frame.to_ned(&from),
+                        to_ned_m: target,
+                        cruise_m_s: self.cfg.up_m_s,
+                        end_m_s: 0.0,
+                        yaw_rad,
+                    })
+                }
+            }
+            Step::Fly {
+                from,
+                to,
+                cruise_m_s,
+                end_m_s,
+                acc_rad_m,
+                yaw_rad,
+                then,
+            } => {
+                let t = c.frame.to_ned(&to);
+                let d = t - c.pos;
+                if d.xy().norm() <= acc_rad_m && d.z.abs() <= self.cfg.alt_rad_m {
+                    self.arrived(c, to, yaw_rad, then);
+                    return None;
+                }
+                Some(FlightTask::Line {
+                    from_ned_m: c.frame.to_ned(&from),
+                    to_ned_m: t,
+                    cruise_m_s,
+                    end_m_s,
+                    yaw_rad,
+                })
+            }
+            Step::Wait {
+                until_us,
+                at,
+                yaw_rad,
+                then_next,
+            } => {
+                if c.now_us >= until_us {
+                    self.step = if then_next {
+                        Step::Next
+                    } else {
+                        Step::Hold { at, yaw_rad }
+                    };
+                    return None;
+                }
+                Some(FlightTask::Hold {
+                    pos_ned_m: c.frame.to_ned(&at),
+                    yaw_rad,
+                })
+            }
+            Step::Hold { at, yaw_rad } => Some(FlightTask::Hold {
+                pos_ned_m: c.frame.to_ned(&at),
+                yaw_rad,
+            }),
+            Step::Landing {
+                at,
+                start_alt_amsl_m,
+            } => {
+                if self.touched_down(c, start_alt_amsl_m) {
+                    self.on_ground = true;
+                    self.finished_landing = true;
+                    self.step = Step::Landed;
+                    if self.mode == NavMode::Mission {
+                        self.reached();
+                        self.set_state(MissionState::Complete);
+                    }
+                    return None;
+                }
+                let p = c.frame.to_ned(&at);
+                Some(FlightTask::Land {
+                    xy_ned_m: Some([p.x, p.y]),
+                    descent_m_s: self.cfg.land_m_s,
+                    yaw_rad: None,
+                })
+            }
+            Step::Landed => Some(FlightTask::Idle),
+        }
+    }
+
+    /// Touchdown: reported by the caller, or still for `STILL_FOR_S` after having descended
+    /// (or while within 0.5 m of home's altitude).
+    fn touched_down(&mut self, c: &Ctx, start_alt_amsl_m: f64) -> bool {
+        if self.touchdown_reported {
+            return true;
+        }
+        if c.vel.norm() > STILL_M_S {
+            self.still_since_us = None;
+            return false;
+        }
+        let since = *self.still_since_us.get_or_insert(c.now_us);
+        let descended = start_alt_amsl_m - c.geo.alt_amsl_m > 0.3 || c.alt_rel_m() < 0.5;
+        descended && c.now_us.saturating_sub(since) as f64 * 1e-6 >= STILL_FOR_S
+    }
+
+    fn climbed(&mut self, c: &Ctx, at: GeoPoint, yaw_rad: Option<f64>, then: AfterClimb) {
+        match then {
+            AfterClimb::TakeoffItem { then_to } => {
+                self.reached();
+                self.leg_from = Some(at);
+                self.step = match then_to {
+                    Some(to) => Step::Fly {
+                        from: at,
+                        to,
+                        cruise_m_s: self.cruise(),
+                        end_m_s: 0.0,
+                        acc_rad_m: self.cfg.acc_rad_m,
+                        yaw_rad,
+                        then: AfterFly::Item {
+                            hold_s: 0.0,
+                            forever: false,
+                        },
+                    },
+                    None => Step::Next,
+                };
+            }
+            AfterClimb::Rebegin => {
+                self.leg_from = Some(at);
+                self.step = Step::Start;
+            }
+            AfterClimb::Rtl => self.step = self.rtl_return(c, at),
+            AfterClimb::Hold => {
+                self.takeoff_done = true;
+                self.step = Step::Hold { at, yaw_rad };
+            }
+        }
+    }
+
+    fn arrived(&mut self, c: &Ctx, to: GeoPoint, yaw_rad: Option<f64>, then: AfterFly) {
+        match then {
+            AfterFly::Item { hold_s, forever } => {
+                self.reached();
+                self.leg_from = Some(to);
+                let autocontinue = self
+                    .items
+                    .get(self.current)
+                    .is_none_or(|it| it.autocontinue);
+                self.step = if forever {
+                    Step::Hold { at: to, yaw_rad }
+                } else if hold_s > 0.0 {
+                    let until_us = c.now_us.saturating_add((hold_s * 1e6) as u64);
+                    Step::Wait {
+                        until_us,
+                        at: to,
+                        yaw_rad,
+                        then_next: autocontinue,
+                    }
+                } else if autocontinue {
+                    Step::Next
+                } else {
+                    Step::Hold { at: to, yaw_rad }
+                };
+            }
+            AfterFly::Land => {
+                self.still_since_us = None;
+                self.touchdown_reported = false;
+                self.step = Step::Landing {
+                    at: to,
+                    start_alt_amsl_m: c.geo.alt_amsl_m,
+                };
+            }
+            AfterFly::Hold => self.step = Step::Hold { at: to, yaw_rad },
+            AfterFly::RtlHome => self.step = self.rtl_descend(c, to),
+            AfterFly::RtlDescended => {
+                self.step = Step::Landing {
+                    at: to,
+                    start_alt_amsl_m: c.geo.alt_amsl_m,
+                };
+            }
+        }
+    }
+}
