@@ -135,6 +135,7 @@ impl Navigator {
                     end_m_s,
                     acc_rad_m,
                     yaw_rad: yaw_rad.or_else(|| guidance::leg_yaw_rad(&f, &t)),
+                    seg: 0,
                     then: AfterFly::Item {
                         hold_s,
                         forever: it.command == cmd::NAV_LOITER_UNLIM,

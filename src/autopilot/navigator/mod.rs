@@ -18,6 +18,7 @@
 pub mod guidance;
 mod items;
 pub mod params;
+pub mod point_mass;
 mod run;
 
 pub use params::{NavConfig, PARAMS};
@@ -112,6 +113,8 @@ enum Step {
         acc_rad_m: f64,
         yaw_rad: Option<f64>,
         then: AfterFly,
+        /// Index of the sub-leg being flown (see [`run`]'s `SEGMENT_M`).
+        seg: u32,
     },
     /// Hold until a time [µs], then go on (`then_next`) or keep holding.
     Wait {
@@ -308,6 +311,7 @@ impl Navigator {
                     end_m_s: 0.0,
                     acc_rad_m: self.cfg.acc_rad_m,
                     yaw_rad: yaw_rad.or_else(|| guidance::leg_yaw_rad(&c.pos, &to_ned)),
+                    seg: 0,
                     then: AfterFly::Hold,
                 };
             }
@@ -458,6 +462,7 @@ impl Navigator {
                     end_m_s: 0.0,
                     acc_rad_m: self.cfg.acc_rad_m,
                     yaw_rad: guidance::leg_yaw_rad(&c.pos, &to_ned),
+                    seg: 0,
                     then: AfterFly::Land,
                 };
             }
@@ -506,6 +511,7 @@ impl Navigator {
             end_m_s: 0.0,
             acc_rad_m: self.cfg.acc_rad_m,
             yaw_rad: guidance::leg_yaw_rad(&f, &t),
+            seg: 0,
             then: AfterFly::RtlHome,
         }
     }
@@ -525,6 +531,7 @@ impl Navigator {
                 end_m_s: 0.0,
                 acc_rad_m: self.cfg.acc_rad_m,
                 yaw_rad: None,
+                seg: 0,
                 then: AfterFly::RtlDescended,
             }
         } else {

@@ -4,12 +4,42 @@ use super::{guidance, AfterClimb, AfterFly, Ctx, NavMode, Navigator, Step};
 use crate::autopilot::command::GeoPoint;
 use crate::autopilot::control::FlightTask;
 use crate::autopilot::status::MissionState;
+use crate::Vec3;
 
 /// [m/s] below this speed the vehicle counts as still (landing detection).
 const STILL_M_S: f64 = 0.15;
 /// [s] still for this long during a landing = touchdown (when the caller's land detector
 /// has not said so first).
 const STILL_FOR_S: f64 = 1.0;
+/// [m] longest straight sub-leg. A straight line in the local tangent frame between two
+/// points at the same altitude AMSL sags below that altitude by L²/(8R) (0.17 m for a
+/// 2.9 km leg, R = 6371 km); legs are flown as sub-legs of at most this length whose ends
+/// lie at the interpolated altitude AMSL, so the sag stays below 250²/8R = 1.2 mm and the
+/// vehicle holds its altitude above the ellipsoid, not above home's tangent plane.
+pub const SEGMENT_M: f64 = 250.0;
+
+/// Number of sub-legs of the leg `f → t` (NED).
+fn segments(f: &Vec3, t: &Vec3) -> u32 {
+    ((t - f).xy().norm() / SEGMENT_M)
+        .ceil()
+        .clamp(1.0, 10_000.0) as u32
+}
+
+/// End `k` of `n` sub-legs of `from → to`: on the straight NED line horizontally, at the
+/// linearly interpolated altitude AMSL vertically (ends 0 and n are the leg's own ends).
+fn sub_point(c: &Ctx, from: &GeoPoint, to: &GeoPoint, f: &Vec3, t: &Vec3, k: u32, n: u32) -> Vec3 {
+    if k == 0 {
+        return *f;
+    }
+    if k >= n {
+        return *t;
+    }
+    let lambda = f64::from(k) / f64::from(n);
+    let mut g = c.frame.to_geo(&(f + (t - f) * lambda));
+    g.alt_amsl_m = from.alt_amsl_m + lambda * (to.alt_amsl_m - from.alt_amsl_m);
+    c.frame.to_ned(&g)
+}
+
 /// At most this many instantaneous steps (DO items, reached items) per tick.
 const MAX_STEPS_PER_TICK: usize = 64;
 
@@ -99,6 +129,7 @@ impl Navigator {
                 acc_rad_m,
                 yaw_rad,
                 then,
+                seg,
             } => {
                 let t = c.frame.to_ned(&to);
                 let d = t - c.pos;
@@ -106,11 +137,36 @@ impl Navigator {
                     self.arrived(c, to, yaw_rad, then);
                     return None;
                 }
+                let f = c.frame.to_ned(&from);
+                let n = segments(&f, &t);
+                let mut k = seg.min(n - 1);
+                let mut a = sub_point(c, &from, &to, &f, &t, k, n);
+                let mut b = sub_point(c, &from, &to, &f, &t, k + 1, n);
+                // Move to the next sub-leg once the vehicle is past the end of this one.
+                while k + 1 < n && (c.pos - a).dot(&(b - a)) >= (b - a).norm_squared() {
+                    k += 1;
+                    a = b;
+                    b = sub_point(c, &from, &to, &f, &t, k + 1, n);
+                }
+                if let Step::Fly { seg, .. } = &mut self.step {
+                    *seg = k;
+                }
+                let end = if k + 1 < n { cruise_m_s } else { end_m_s };
+                if k + 1 == n && end_m_s > 0.0 {
+                    // A corner flown through: the line ends where the turn begins, one
+                    // acceptance radius before the waypoint, so the controller's braking
+                    // profile arrives there at the corner speed (see `corner_speed_m_s`).
+                    let ab = b - a;
+                    let len = ab.norm();
+                    if len > 1e-6 {
+                        b -= ab * (acc_rad_m.min(0.5 * len) / len);
+                    }
+                }
                 Some(FlightTask::Line {
-                    from_ned_m: c.frame.to_ned(&from),
-                    to_ned_m: t,
+                    from_ned_m: a,
+                    to_ned_m: b,
                     cruise_m_s,
-                    end_m_s,
+                    end_m_s: end,
                     yaw_rad,
                 })
             }
@@ -190,6 +246,7 @@ impl Navigator {
                         end_m_s: 0.0,
                         acc_rad_m: self.cfg.acc_rad_m,
                         yaw_rad,
+                        seg: 0,
                         then: AfterFly::Item {
                             hold_s: 0.0,
                             forever: false,
