@@ -190,24 +190,43 @@ fn cmd_airframe_show(_name: &str, _json: bool) -> ExitCode {
 
 fn cmd_mission_check(file: &std::path::Path, write: Option<PathBuf>) -> ExitCode {
     use quadsitl::autopilot::mission::{self, summary};
+    use std::fmt::Write as _;
+    let mut text = String::new();
+    // Collect the output and write it once; a closed pipe (`| head`) is not an error.
+    macro_rules! outln {
+        ($($t:tt)*) => {{
+            let _ = writeln!(text, $($t)*);
+        }};
+    }
     let m = match mission::load(file) {
         Ok(m) => m,
         Err(e) => return fail(e),
     };
     match m.home {
-        Some(h) => println!(
+        Some(h) => outln!(
             "home: {:.7}, {:.7}, {:.2} m AMSL",
-            h.lat_deg, h.lon_deg, h.alt_amsl_m
+            h.lat_deg,
+            h.lon_deg,
+            h.alt_amsl_m
         ),
-        None => println!("home: not given"),
+        None => outln!("home: not given"),
     }
-    println!(
+    outln!(
         "{:>5}  {:<28} {:<18} {:>10} {:>10} {:>12} {:>12} {:>12} {:>8} {:>8}",
-        "no.", "command", "frame", "p1", "p2", "p3", "p4", "lat", "lon", "alt"
+        "no.",
+        "command",
+        "frame",
+        "p1",
+        "p2",
+        "p3",
+        "p4",
+        "lat",
+        "lon",
+        "alt"
     );
     let show = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x}"));
     for (it, n) in m.items.iter().zip(&m.numbers) {
-        println!(
+        outln!(
             "{:>5}  {:<28} {:<18} {:>10} {:>10} {:>12} {:>12} {:>12} {:>8} {:>8}",
             n,
             it.command_name(),
@@ -230,22 +249,27 @@ fn cmd_mission_check(file: &std::path::Path, write: Option<PathBuf>) -> ExitCode
         );
     }
     let s = summary::summarize(m.home, &m.items);
-    println!("items: {}", m.items.len());
-    println!("total distance: {:.1} m", s.distance_m);
-    println!("estimated time: {:.1} s", s.time_s);
+    outln!("items: {}", m.items.len());
+    outln!("total distance: {:.1} m", s.distance_m);
+    outln!("estimated time: {:.1} s", s.time_s);
     if s.unbounded {
-        println!("note: the mission does not end on its own (LOITER_UNLIM or DO_JUMP repeat -1); figures cover one pass");
+        outln!("note: the mission does not end on its own (LOITER_UNLIM or DO_JUMP repeat -1); figures cover one pass");
     }
     if !s.lands {
-        println!("note: no LAND/RTL at the end: the vehicle will hold at the last item");
+        outln!("note: no LAND/RTL at the end: the vehicle will hold at the last item");
     }
-    if let Some(out) = write {
-        if let Err(e) = mission::save(&out, &m) {
-            return fail(e);
-        }
-        println!("written: {}", out.display());
-    }
-    ExitCode::SUCCESS
+    let result = match write {
+        Some(out) => match mission::save(&out, &m) {
+            Ok(()) => {
+                outln!("written: {}", out.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(e),
+        },
+        None => ExitCode::SUCCESS,
+    };
+    let _ = std::io::Write::write_all(&mut std::io::stdout(), text.as_bytes());
+    result
 }
 
 fn cmd_bench(_a: BenchArgs) -> ExitCode {

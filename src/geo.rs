@@ -230,6 +230,7 @@ mod tests {
                 let back = f.to_ned(&f.to_geo(&ned));
                 worst = worst.max((back - ned).norm());
             }
+            eprintln!("geo: worst round trip {worst:e} m");
             assert!(worst < 1e-6, "round trip error {worst} m");
         }
     }
@@ -276,6 +277,7 @@ mod tests {
                 assert!(p.alt_amsl_m.abs() < 1e-6, "alt {}", p.alt_amsl_m);
             }
         }
+        eprintln!("geo: worst chord error {worst_len:e} m, cross-azimuth {worst_side:e} m");
         assert!(worst_len < 1e-3, "chord error {worst_len} m");
         assert!(worst_side < 1e-3, "cross-azimuth error {worst_side} m");
     }
