@@ -241,6 +241,8 @@ pub struct Gcs {
     /// Where it sends (the link's udpin address, or whoever sent to it for udpout).
     pub target: Option<SocketAddr>,
     pub inbox: Vec<Rx>,
+    /// Every datagram received, undecoded (for frames the typed decoder cannot read).
+    pub raw: Vec<Vec<u8>>,
 }
 
 impl Gcs {
@@ -254,6 +256,7 @@ impl Gcs {
             seq: 0,
             target,
             inbox: Vec::new(),
+            raw: Vec::new(),
         }
     }
 
@@ -296,6 +299,7 @@ impl Gcs {
             if self.target.is_none() {
                 self.target = Some(from);
             }
+            self.raw.push(buf[..n].to_vec());
             let mut r = MavlinkReader::new(&buf[..n]);
             while let Ok((header, msg)) = r.read_any_message::<MavMessage>() {
                 self.inbox.push(Rx {
@@ -310,6 +314,7 @@ impl Gcs {
 
     /// Take the inbox.
     pub fn take(&mut self) -> Vec<Rx> {
+        self.raw.clear();
         std::mem::take(&mut self.inbox)
     }
 }
