@@ -409,7 +409,7 @@ impl Harness {
             self.now_us += TICK_US;
             self.link.poll(self.now_us, &mut self.veh);
             k += 1;
-            if k % 10 == 0 {
+            if k.is_multiple_of(10) {
                 self.drain_all();
             }
         }
