@@ -41,7 +41,10 @@ fn poll_default_streams(c: &mut Criterion) {
 
 fn poll_no_peers(c: &mut Criterion) {
     // An udpin link nobody has spoken to: the floor cost of a tick.
-    let mut h = fake::Harness::new(1, vec![LinkSpec::UdpIn("127.0.0.1:0".parse().expect("addr"))]);
+    let mut h = fake::Harness::new(
+        1,
+        vec![LinkSpec::UdpIn("127.0.0.1:0".parse().expect("addr"))],
+    );
     let mut now_us = 0u64;
     c.bench_function("link_poll_no_peers", |b| {
         b.iter(|| {
