@@ -215,6 +215,39 @@ fn set_message_interval_changes_the_rate_and_stops_it() {
 }
 
 #[test]
+fn get_message_interval_reports_the_link_rate() {
+    let mut h = Harness::udpin(1);
+    let get = |id: f32| {
+        cmd_long(
+            1,
+            MavCmd::MAV_CMD_GET_MESSAGE_INTERVAL,
+            [id, NAN, NAN, NAN, NAN, NAN, NAN],
+            0,
+        )
+    };
+    let interval = |rx: &[Rx]| {
+        rx.iter().find_map(|r| match &r.msg {
+            MavMessage::MESSAGE_INTERVAL(m) => Some((m.message_id, m.interval_us)),
+            _ => None,
+        })
+    };
+    let rx = h.exchange(0, &get(30.0));
+    assert_eq!(acks(&rx)[0].1.result, MavResult::MAV_RESULT_ACCEPTED);
+    assert_eq!(interval(&rx), Some((30, 100_000)));
+    h.exchange(
+        0,
+        &cmd_long(
+            1,
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+            [30.0, -1.0, NAN, NAN, NAN, NAN, NAN],
+            0,
+        ),
+    );
+    assert_eq!(interval(&h.exchange(0, &get(30.0))), Some((30, -1)));
+    assert_eq!(interval(&h.exchange(0, &get(9999.0))), Some((9999, 0)));
+}
+
+#[test]
 fn request_data_stream_sets_group_rates() {
     let mut h = Harness::udpin(1);
     h.gcs[0].take();

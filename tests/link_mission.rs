@@ -523,3 +523,24 @@ fn set_current_and_mission_current_on_change() {
     h.run_for(3_000_000);
     assert_eq!(count(&h.gcs[0].take(), 42), 3);
 }
+
+#[test]
+fn a_resent_last_item_gets_the_final_ack_again() {
+    let mut h = Harness::udpin(1);
+    let items = three_items();
+    let rx = upload(&mut h, 0, &items);
+    assert_eq!(
+        mission_acks(&rx),
+        vec![MavMissionResult::MAV_MISSION_ACCEPTED]
+    );
+    let rx = h.exchange(0, &items[2]);
+    assert_eq!(
+        mission_acks(&rx),
+        vec![MavMissionResult::MAV_MISSION_ACCEPTED]
+    );
+    assert_eq!(h.veh.replace_calls, 1, "not stored twice");
+    // Another client resending the same seq gets nothing.
+    let b = h.add_gcs(245, 190);
+    let rx = h.exchange(b, &items[2]);
+    assert!(mission_acks(&rx).is_empty());
+}

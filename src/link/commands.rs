@@ -23,6 +23,7 @@ pub mod id {
     pub const COMPONENT_ARM_DISARM: u16 = 400;
     pub const GET_HOME_POSITION: u16 = 410;
     pub const INJECT_FAILURE: u16 = 420;
+    pub const GET_MESSAGE_INTERVAL: u16 = 510;
     pub const SET_MESSAGE_INTERVAL: u16 = 511;
     pub const REQUEST_MESSAGE: u16 = 512;
     pub const REQUEST_AUTOPILOT_CAPABILITIES: u16 = 520;
@@ -51,6 +52,8 @@ pub enum Action {
     SetInterval(u32, f64),
     /// Send one message now (REQUEST_MESSAGE).
     RequestMessage(u32),
+    /// Report a stream interval on the sender's link (GET_MESSAGE_INTERVAL).
+    GetInterval(u32),
     /// Send AUTOPILOT_VERSION.
     AutopilotVersion,
     /// Send HOME_POSITION.
@@ -248,6 +251,13 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
                 return Err(denied("bad message id".into()));
             }
             return Ok(Action::RequestMessage(msg as u32));
+        }
+        GET_MESSAGE_INTERVAL => {
+            let msg = required(p[0], "message id")?;
+            if !(0.0..=65_535.0).contains(&msg) || msg.fract() != 0.0 {
+                return Err(denied("bad message id".into()));
+            }
+            return Ok(Action::GetInterval(msg as u32));
         }
         REQUEST_AUTOPILOT_CAPABILITIES => return Ok(Action::AutopilotVersion),
         GET_HOME_POSITION => return Ok(Action::HomePosition),

@@ -34,6 +34,9 @@ struct Upload {
 #[derive(Default)]
 pub struct MissionProtocol {
     upload: Option<Upload>,
+    /// The last completed upload: (client, last seq, final answer), so a client that
+    /// missed the MISSION_ACK and resends its last item gets the answer again.
+    done: Option<(Client, u16, MavMissionResult)>,
 }
 
 fn ack(to: &Client, result: MavMissionResult, mission_type: MavMissionType) -> MavMessage {
@@ -232,6 +235,7 @@ impl MissionProtocol {
             // Same client again (MAVSDK resends MISSION_COUNT): restart.
         }
         self.upload = None;
+        self.done = None;
         if m.count > MAX_ITEMS {
             net.send_to(
                 &from,
@@ -283,6 +287,11 @@ impl MissionProtocol {
         v: &mut impl VehicleApi,
     ) {
         let Some(u) = self.upload.as_mut() else {
+            if let Some((c, seq, result)) = self.done {
+                if c == from && seq == w.seq {
+                    net.send_to(&from, &ack(&from, result, w.mission_type));
+                }
+            }
             return;
         };
         if u.client != from || w.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
@@ -316,6 +325,7 @@ impl MissionProtocol {
         match item {
             Err(e) => {
                 self.upload = None;
+                self.done = Some((from, w.seq, mission_result(&e)));
                 net.send_to(&from, &ack(&from, mission_result(&e), w.mission_type));
                 net.send_to(&from, &statustext(4, &format!("mission rejected: {e}")));
             }
@@ -330,23 +340,16 @@ impl MissionProtocol {
                 let Some(done) = self.upload.take() else {
                     return;
                 };
-                match v.replace_mission(done.items) {
-                    Ok(()) => net.send_to(
-                        &from,
-                        &ack(
-                            &from,
-                            MavMissionResult::MAV_MISSION_ACCEPTED,
-                            w.mission_type,
-                        ),
-                    ),
+                let result = match v.replace_mission(done.items) {
+                    Ok(()) => MavMissionResult::MAV_MISSION_ACCEPTED,
                     Err((seq, e)) => {
-                        net.send_to(&from, &ack(&from, mission_result(&e), w.mission_type));
-                        net.send_to(
-                            &from,
-                            &statustext(4, &format!("mission rejected at item {seq}: {e}")),
-                        );
+                        let text = format!("mission rejected at item {seq}: {e}");
+                        net.send_to(&from, &statustext(4, &text));
+                        mission_result(&e)
                     }
-                }
+                };
+                self.done = Some((from, w.seq, result));
+                net.send_to(&from, &ack(&from, result, w.mission_type));
             }
         }
     }

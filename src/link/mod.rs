@@ -578,6 +578,22 @@ impl VehicleLink {
                     None => (MavResult::MAV_RESULT_TEMPORARILY_REJECTED, None, None),
                 },
                 Ok(Action::RequestMessage(msgid)) => self.requested_message(msgid, now_us, v),
+                Ok(Action::GetInterval(msgid)) => {
+                    // MESSAGE_INTERVAL: −1 = not sent, 0 = not available (not a stream).
+                    let interval_us = match streams::stream_of(msgid) {
+                        Some(i) => self
+                            .streams
+                            .get(from.chan)
+                            .and_then(|t| t.interval_us(i))
+                            .map_or(-1, |iv| iv.min(i32::MAX as u64) as i32),
+                        None => 0,
+                    };
+                    let msg = MavMessage::MESSAGE_INTERVAL(MESSAGE_INTERVAL_DATA {
+                        interval_us,
+                        message_id: msgid as u16,
+                    });
+                    (MavResult::MAV_RESULT_ACCEPTED, None, Some(msg))
+                }
                 Ok(Action::InjectFailure) => {
                     let enabled = v
                         .params()
@@ -716,6 +732,12 @@ pub(crate) fn test_status() -> crate::autopilot::status::VehicleStatus {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn vehicle_link_can_move_to_the_sim_thread() {
+        fn assert_send<T: Send>() {}
+        assert_send::<VehicleLink>();
+    }
 
     #[test]
     fn parse_link_forms() {

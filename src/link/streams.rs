@@ -101,7 +101,6 @@ impl StreamTable {
     }
 
     /// Current interval of stream `i` [µs], `None` = off.
-    #[cfg(test)]
     pub fn interval_us(&self, i: usize) -> Option<u64> {
         self.interval_us.get(i).copied().flatten()
     }
