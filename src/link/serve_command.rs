@@ -1,0 +1,144 @@
+//! Serving COMMAND_LONG / COMMAND_INT: retransmission check, translation
+//! (`commands`), the vehicle's or the link's own answer, one COMMAND_ACK, then any
+//! STATUSTEXT and requested message.
+
+use mavlink::dialects::common::*;
+
+use crate::autopilot::api::VehicleApi;
+
+use super::commands::{self, Action, CmdIn};
+use super::streams::{self, STREAMS};
+use super::telemetry;
+use super::transport::Client;
+use super::vehicle::VehicleLink;
+
+impl VehicleLink {
+    pub(super) fn on_command(
+        &mut self,
+        from: Client,
+        cmd: MavCmd,
+        c: &CmdIn,
+        now_us: u64,
+        v: &mut impl VehicleApi,
+    ) {
+        if let Some(result) = self.acks.retransmission(from.sysid, from.compid, c) {
+            self.ack(&from, cmd, result);
+            return;
+        }
+        let (result, text, then): (MavResult, Option<String>, Option<MavMessage>) =
+            match commands::translate(c, v.status()) {
+                Err((r, t)) => (r, t, None),
+                Ok(Action::Vehicle(command)) => {
+                    let r = v.command(command);
+                    let (res, t) = commands::map_result(&r);
+                    (res, t.map(str::to_owned), None)
+                }
+                Ok(Action::SetInterval(msgid, iv)) => {
+                    match (streams::stream_of(msgid), self.streams.get_mut(from.chan)) {
+                        (Some(i), Some(t)) => {
+                            if t.set_interval(i, iv, now_us) {
+                                (MavResult::MAV_RESULT_ACCEPTED, None, None)
+                            } else {
+                                (
+                                    MavResult::MAV_RESULT_DENIED,
+                                    Some("bad interval".into()),
+                                    None,
+                                )
+                            }
+                        }
+                        _ => (MavResult::MAV_RESULT_UNSUPPORTED, None, None),
+                    }
+                }
+                Ok(Action::AutopilotVersion) => (
+                    MavResult::MAV_RESULT_ACCEPTED,
+                    None,
+                    Some(telemetry::autopilot_version(self.net.sysid)),
+                ),
+                Ok(Action::HomePosition) => match telemetry::home_position(v.status(), now_us) {
+                    Some(m) => (MavResult::MAV_RESULT_ACCEPTED, None, Some(m)),
+                    // MAVProxy asks until it has one: refuse quietly.
+                    None => (MavResult::MAV_RESULT_TEMPORARILY_REJECTED, None, None),
+                },
+                Ok(Action::RequestMessage(msgid)) => self.requested_message(msgid, now_us, v),
+                Ok(Action::GetInterval(msgid)) => {
+                    // MESSAGE_INTERVAL: −1 = not sent, 0 = not available (not a stream).
+                    let interval_us = match streams::stream_of(msgid) {
+                        Some(i) => self
+                            .streams
+                            .get(from.chan)
+                            .and_then(|t| t.interval_us(i))
+                            .map_or(-1, |iv| iv.min(i32::MAX as u64) as i32),
+                        None => 0,
+                    };
+                    let msg = MavMessage::MESSAGE_INTERVAL(MESSAGE_INTERVAL_DATA {
+                        interval_us,
+                        message_id: msgid as u16,
+                    });
+                    (MavResult::MAV_RESULT_ACCEPTED, None, Some(msg))
+                }
+                Ok(Action::InjectFailure) => {
+                    let enabled = v
+                        .params()
+                        .index_of("SYS_FAILURE_EN")
+                        .and_then(|i| v.params().at(i))
+                        .is_some_and(|(_, x)| x != 0.0);
+                    if enabled {
+                        (
+                            MavResult::MAV_RESULT_UNSUPPORTED,
+                            Some("failure injection not implemented".into()),
+                            None,
+                        )
+                    } else {
+                        (
+                            MavResult::MAV_RESULT_DENIED,
+                            Some("failure injection disabled (SYS_FAILURE_EN = 0)".into()),
+                            None,
+                        )
+                    }
+                }
+            };
+        self.acks.store(from.sysid, from.compid, c, result);
+        self.ack(&from, cmd, result);
+        if let Some(t) = text {
+            self.net.send_to(&from, &telemetry::statustext(4, &t));
+        }
+        if let Some(m) = then {
+            self.net.send_to(&from, &m);
+        }
+    }
+
+    fn requested_message(
+        &self,
+        msgid: u32,
+        now_us: u64,
+        v: &impl VehicleApi,
+    ) -> (MavResult, Option<String>, Option<MavMessage>) {
+        if msgid == 148 {
+            return (
+                MavResult::MAV_RESULT_ACCEPTED,
+                None,
+                Some(telemetry::autopilot_version(self.net.sysid)),
+            );
+        }
+        let Some(i) = streams::stream_of(msgid) else {
+            return (MavResult::MAV_RESULT_UNSUPPORTED, None, None);
+        };
+        let errors = self.stats.bad_frames.min(u64::from(u16::MAX)) as u16;
+        match telemetry::encode_stream(STREAMS[i].0, v.status(), now_us, errors) {
+            Some(m) => (MavResult::MAV_RESULT_ACCEPTED, None, Some(m)),
+            None => (MavResult::MAV_RESULT_TEMPORARILY_REJECTED, None, None),
+        }
+    }
+
+    fn ack(&mut self, to: &Client, command: MavCmd, result: MavResult) {
+        let ack = COMMAND_ACK_DATA {
+            command,
+            result,
+            progress: 0,
+            result_param2: 0,
+            target_system: to.sysid,
+            target_component: to.compid,
+        };
+        self.net.send_to(to, &MavMessage::COMMAND_ACK(ack));
+    }
+}

@@ -1,0 +1,163 @@
+//! [`VehicleLink`]: the state of one vehicle's MAVLink side and its per-tick `poll`:
+//! inbound frames first (see `dispatch`), then protocol timeouts, events and telemetry.
+
+use std::net::SocketAddr;
+use std::time::Instant;
+
+use mavlink::dialects::common::*;
+
+use crate::autopilot::api::VehicleApi;
+use crate::autopilot::command::ManualInput;
+use crate::autopilot::status::Event;
+
+use super::commands::AckCache;
+use super::frame::{self, Decoded};
+use super::mission::MissionProtocol;
+use super::param::ParamProtocol;
+use super::streams::{StreamTable, STREAMS};
+use super::telemetry;
+use super::transport::Transport;
+use super::{LinkConfig, LinkStats};
+
+/// The MAVLink side of one vehicle.
+pub struct VehicleLink {
+    pub(super) net: Transport,
+    pub(super) streams: Vec<StreamTable>,
+    pub(super) acks: AckCache,
+    pub(super) mission: MissionProtocol,
+    pub(super) params: ParamProtocol,
+    pub(super) rc: ManualInput,
+    pub(super) stats: LinkStats,
+    /// (seq, total, state) of the last MISSION_CURRENT sent on change.
+    pub(super) last_mission_current: Option<(u16, u16, u8)>,
+    pub(super) last_expire_us: u64,
+    pub(super) warned_setpoint: bool,
+}
+
+impl VehicleLink {
+    /// Open every link (binding its socket) and start the receive tasks on `rt`.
+    pub fn open(cfg: &LinkConfig, rt: &tokio::runtime::Handle) -> std::io::Result<VehicleLink> {
+        let net = Transport::open(cfg.sysid, &cfg.links, rt)?;
+        let streams = vec![StreamTable::default(); cfg.links.len()];
+        Ok(VehicleLink {
+            net,
+            streams,
+            acks: AckCache::default(),
+            mission: MissionProtocol::default(),
+            params: ParamProtocol::default(),
+            rc: ManualInput {
+                pitch: 0.0,
+                roll: 0.0,
+                yaw: 0.0,
+                throttle: 0.0,
+            },
+            stats: LinkStats::default(),
+            last_mission_current: None,
+            last_expire_us: 0,
+            warned_setpoint: false,
+        })
+    }
+
+    /// The bound local address of each link, in `LinkConfig::links` order (an `udpin`
+    /// on port 0 learns its port here).
+    pub fn local_addrs(&self) -> Vec<SocketAddr> {
+        (0..self.net.channels.len())
+            .filter_map(|i| self.net.local_addr(i))
+            .collect()
+    }
+
+    /// Counters.
+    pub fn stats(&self) -> LinkStats {
+        LinkStats {
+            msgs_out: self.net.stats.sent,
+            send_dropped: self.net.stats.send_dropped,
+            peers: self.net.peer_count(),
+            ..self.stats
+        }
+    }
+
+    /// One control tick at simulated time `now_us` [µs]: handle every queued inbound
+    /// message (answers go out in this call), run protocol timeouts, then send the
+    /// events and the telemetry due now.
+    pub fn poll(&mut self, now_us: u64, vehicle: &mut impl VehicleApi) {
+        while let Some(d) = self.net.try_recv() {
+            for_each(&d.bytes, |dec| {
+                self.on_frame(dec, d.chan, d.from, d.at, now_us, vehicle)
+            });
+        }
+        self.mission.tick(now_us, &mut self.net);
+        self.params.tick(&mut self.net, vehicle.params());
+        for e in vehicle.take_events() {
+            self.on_event(e, vehicle, now_us);
+        }
+        self.mission_current_on_change(vehicle);
+        if now_us >= self.last_expire_us + 1_000_000 {
+            self.last_expire_us = now_us;
+            self.net.expire_peers(Instant::now());
+        }
+        self.send_streams(now_us, vehicle);
+    }
+
+    fn send_streams(&mut self, now_us: u64, vehicle: &impl VehicleApi) {
+        let s = vehicle.status();
+        let errors = self.stats.bad_frames.min(u64::from(u16::MAX)) as u16;
+        for chan in 0..self.streams.len() {
+            if !self.net.channels[chan].has_peers() {
+                continue;
+            }
+            for (i, (kind, _, _)) in STREAMS.iter().enumerate() {
+                if self.streams[chan].take_due(i, now_us) {
+                    if let Some(msg) = telemetry::encode_stream(*kind, s, now_us, errors) {
+                        self.net.send_chan(chan, &msg);
+                    }
+                }
+            }
+        }
+    }
+
+    fn mission_current_on_change(&mut self, vehicle: &impl VehicleApi) {
+        let msg = telemetry::mission_current(vehicle.status());
+        if let MavMessage::MISSION_CURRENT(m) = &msg {
+            let key = (m.seq, m.total, m.mission_state as u8);
+            if self.last_mission_current != Some(key) {
+                self.last_mission_current = Some(key);
+                self.net.broadcast(&msg);
+            }
+        }
+    }
+
+    fn on_event(&mut self, e: Event, vehicle: &impl VehicleApi, now_us: u64) {
+        match e {
+            Event::Text { severity, text } => {
+                self.net.broadcast(&telemetry::statustext(severity, &text))
+            }
+            Event::MissionItemReached { seq } => self.net.broadcast(
+                &MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq }),
+            ),
+            Event::MissionCurrentChanged { seq } => {
+                let mut msg = telemetry::mission_current(vehicle.status());
+                if let MavMessage::MISSION_CURRENT(m) = &mut msg {
+                    m.seq = seq;
+                }
+                self.net.broadcast(&msg);
+            }
+            Event::MissionStateChanged(_) | Event::MissionReplaced { .. } => {
+                self.net
+                    .broadcast(&telemetry::mission_current(vehicle.status()));
+            }
+            Event::LandedChanged(_) => self
+                .net
+                .broadcast(&telemetry::extended_sys_state(vehicle.status())),
+            Event::HomeChanged(_) => {
+                if let Some(m) = telemetry::home_position(vehicle.status(), now_us) {
+                    self.net.broadcast(&m);
+                }
+            }
+        }
+    }
+}
+
+/// Split a datagram and feed each frame to `f` (a named helper so `poll` reads simply).
+fn for_each(bytes: &[u8], f: impl FnMut(Decoded<'_>)) {
+    frame::for_each_frame(bytes, f)
+}
