@@ -516,3 +516,32 @@ fn two_clients_both_see_telemetry_and_both_can_command() {
         "the other client gets no ack"
     );
 }
+
+#[test]
+fn stream_rates_are_per_link() {
+    let any = "127.0.0.1:0".parse().unwrap();
+    let mut h = Harness::new(1, vec![LinkSpec::UdpIn(any), LinkSpec::UdpIn(any)]);
+    let addrs = h.link.local_addrs();
+    assert_eq!(addrs.len(), 2);
+    assert_ne!(addrs[0].port(), addrs[1].port());
+    for (sysid, addr) in [(255u8, addrs[0]), (245, addrs[1])] {
+        let mut g = Gcs::new(sysid, 190, Some(addr));
+        g.send(&gcs_heartbeat());
+        h.gcs.push(g);
+    }
+    h.deliver(2);
+    // Stop ATTITUDE on link 0 only.
+    h.exchange(
+        0,
+        &cmd_long(
+            1,
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+            [30.0, -1.0, NAN, NAN, NAN, NAN, NAN],
+            0,
+        ),
+    );
+    h.gcs[1].take();
+    h.run_for(2_000_000);
+    assert_eq!(count(&h.gcs[0].take(), 30), 0);
+    assert_eq!(count(&h.gcs[1].take(), 30), 20);
+}

@@ -4,7 +4,8 @@
 //! protocol state machines (commands, mission, parameters) and the telemetry scheduler.
 //! The simulation thread calls [`VehicleLink::poll`] every control tick with the
 //! simulated time; everything — answers, retries, timeouts, stream rates — happens on
-//! that clock, inside that call, through the [`VehicleApi`] trait only.
+//! that clock, inside that call, through the
+//! [`VehicleApi`](crate::autopilot::api::VehicleApi) trait only.
 //!
 //! ```text
 //!  tokio recv task per socket ──datagrams──▶ mpsc queue ──poll()──▶ frame::for_each_frame

@@ -455,3 +455,74 @@ pub fn autopilot_version(sysid: u8) -> MavMessage {
         ..Default::default()
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn heading_wraps_into_0_to_35999_cdeg() {
+        assert_eq!(heading_cdeg(0.0), 0);
+        assert_eq!(heading_cdeg(-std::f64::consts::FRAC_PI_2), 27_000);
+        assert_eq!(heading_cdeg(std::f64::consts::PI), 18_000);
+        assert_eq!(heading_cdeg(2.0 * std::f64::consts::PI - 1e-9), 0);
+    }
+
+    #[test]
+    fn statustext_is_cut_at_50_bytes_on_a_char_boundary() {
+        let long = "é".repeat(40); // 80 bytes
+        let MavMessage::STATUSTEXT(t) = statustext(4, &long) else {
+            panic!()
+        };
+        let s = t.text.to_str().unwrap();
+        assert_eq!(s.len(), 50);
+        assert_eq!(s.chars().count(), 25);
+        assert_eq!(t.severity, MavSeverity::MAV_SEVERITY_WARNING);
+    }
+
+    #[test]
+    fn battery_cells_sum_to_pack_voltage_with_odd_rounding() {
+        let mut s = super::super::test_status();
+        s.battery.voltage_v = 11.101;
+        s.battery.cells = 3;
+        let MavMessage::BATTERY_STATUS(b) = battery_status(&s) else {
+            panic!()
+        };
+        let cells: Vec<u16> = b
+            .voltages
+            .iter()
+            .copied()
+            .filter(|v| *v != u16::MAX)
+            .collect();
+        assert_eq!(cells.len(), 3);
+        assert_eq!(cells.iter().map(|v| u32::from(*v)).sum::<u32>(), 11_101);
+    }
+
+    #[test]
+    fn attitude_euler_matches_the_quaternion() {
+        let mut s = super::super::test_status();
+        s.att = crate::Quat::from_euler_angles(0.1, -0.2, 1.0);
+        let MavMessage::ATTITUDE(a) = attitude(&s, 5_000) else {
+            panic!()
+        };
+        assert!(
+            (a.roll - 0.1).abs() < 1e-6
+                && (a.pitch + 0.2).abs() < 1e-6
+                && (a.yaw - 1.0).abs() < 1e-6
+        );
+        assert_eq!(a.time_boot_ms, 5);
+        let MavMessage::GLOBAL_POSITION_INT(g) = global_position_int(&s, 0) else {
+            panic!()
+        };
+        assert_eq!(g.hdg, 5730); // 1 rad = 57.30°
+    }
+
+    #[test]
+    fn autopilot_version_capabilities() {
+        let MavMessage::AUTOPILOT_VERSION(v) = autopilot_version(1) else {
+            panic!()
+        };
+        assert_eq!(v.capabilities.bits(), 0x21DF);
+        assert_eq!(v.flight_sw_version, 0x010F_00FF);
+    }
+}
