@@ -215,6 +215,39 @@ fn set_message_interval_changes_the_rate_and_stops_it() {
 }
 
 #[test]
+fn get_message_interval_reports_the_link_rate() {
+    let mut h = Harness::udpin(1);
+    let get = |id: f32| {
+        cmd_long(
+            1,
+            MavCmd::MAV_CMD_GET_MESSAGE_INTERVAL,
+            [id, NAN, NAN, NAN, NAN, NAN, NAN],
+            0,
+        )
+    };
+    let interval = |rx: &[Rx]| {
+        rx.iter().find_map(|r| match &r.msg {
+            MavMessage::MESSAGE_INTERVAL(m) => Some((m.message_id, m.interval_us)),
+            _ => None,
+        })
+    };
+    let rx = h.exchange(0, &get(30.0));
+    assert_eq!(acks(&rx)[0].1.result, MavResult::MAV_RESULT_ACCEPTED);
+    assert_eq!(interval(&rx), Some((30, 100_000)));
+    h.exchange(
+        0,
+        &cmd_long(
+            1,
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+            [30.0, -1.0, NAN, NAN, NAN, NAN, NAN],
+            0,
+        ),
+    );
+    assert_eq!(interval(&h.exchange(0, &get(30.0))), Some((30, -1)));
+    assert_eq!(interval(&h.exchange(0, &get(9999.0))), Some((9999, 0)));
+}
+
+#[test]
 fn request_data_stream_sets_group_rates() {
     let mut h = Harness::udpin(1);
     h.gcs[0].take();
@@ -482,4 +515,33 @@ fn two_clients_both_see_telemetry_and_both_can_command() {
         acks(&h.gcs[0].take()).is_empty(),
         "the other client gets no ack"
     );
+}
+
+#[test]
+fn stream_rates_are_per_link() {
+    let any = "127.0.0.1:0".parse().unwrap();
+    let mut h = Harness::new(1, vec![LinkSpec::UdpIn(any), LinkSpec::UdpIn(any)]);
+    let addrs = h.link.local_addrs();
+    assert_eq!(addrs.len(), 2);
+    assert_ne!(addrs[0].port(), addrs[1].port());
+    for (sysid, addr) in [(255u8, addrs[0]), (245, addrs[1])] {
+        let mut g = Gcs::new(sysid, 190, Some(addr));
+        g.send(&gcs_heartbeat());
+        h.gcs.push(g);
+    }
+    h.deliver(2);
+    // Stop ATTITUDE on link 0 only.
+    h.exchange(
+        0,
+        &cmd_long(
+            1,
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+            [30.0, -1.0, NAN, NAN, NAN, NAN, NAN],
+            0,
+        ),
+    );
+    h.gcs[1].take();
+    h.run_for(2_000_000);
+    assert_eq!(count(&h.gcs[0].take(), 30), 0);
+    assert_eq!(count(&h.gcs[1].take(), 30), 20);
 }
