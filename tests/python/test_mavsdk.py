@@ -53,8 +53,8 @@ def test_mavsdk_connect_health_arm_takeoff_goto_land(quadsitl):
                 and abs(p.absolute_altitude_m - alt) < 0.5, 60, "at the goto target")
             assert abs(p.relative_altitude_m - 12.0) < 0.6
             # Yaw follows the goto's yaw (90° = east), within 5°.
-            await d.first(d.telemetry.subscribe_heading(), lambda h: abs(((h.heading_deg - 90.0) + 180) % 360 - 180) < 5,
-                          20, "heading 90°")
+            await d.first(d.telemetry.subscribe_attitude_euler(),
+                          lambda a: abs(((a.yaw_deg - 90.0) + 180) % 360 - 180) < 5, 20, "yaw 90°")
             await d.action.land()
             await d.first(d.telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.LAND, 5, "LAND mode")
             await land_and_disarm(d)

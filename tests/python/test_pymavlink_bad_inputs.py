@@ -66,7 +66,7 @@ def flood(c, rounds):
         c.conn.mav.set_position_target_local_ned_send(0, ts, 0, local_ned, 0, v, v, v, v, v, v, v, v, v, v, v)
         c.conn.mav.set_attitude_target_send(0, ts, 0, 0, [v, v, v, v], v, v, v, v)
         # MANUAL_CONTROL has only int16 fields: neutral sticks, extremes in the extensions.
-        c.conn.mav.manual_control_send(ts, 0, 0, 500, 0, 0xFFFF, 0xFFFF, 0, 32767, -32768,
+        c.conn.mav.manual_control_send(ts, 0, 0, 500, 0, 0, 0, 0xFF, 32767, -32768,
                                        -32768, 32767, -32768, 32767, -32768, 32767)
         # Unsolicited mission item (no upload in progress) and a parameter.
         c.conn.mav.mission_item_int_send(ts, 0, 0, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
