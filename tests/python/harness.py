@@ -163,6 +163,11 @@ def offset_deg(lat, lon, north_m, east_m):
             lon + math.degrees(east_m / (r * math.cos(math.radians(lat)))))
 
 
+# Reply messages that carry the client they are for in target_system.
+_ADDRESSED = {"COMMAND_ACK", "MISSION_ACK", "MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_COUNT",
+              "MISSION_ITEM", "MISSION_ITEM_INT", "FILE_TRANSFER_PROTOCOL"}
+
+
 class MavClient:
     """A pymavlink connection to one test vehicle, plus bounded waits.
 
@@ -180,6 +185,7 @@ class MavClient:
         except OSError:
             pass
         self.vehicle = vehicle
+        self.source_system = source_system
         self.sysid: Optional[int] = vehicle.sysid if vehicle else None
         self.sim_ms: int = 0
         self.statustexts: list = []  # (sim_ms, severity, text)
@@ -199,6 +205,9 @@ class MavClient:
         if m.get_type() == "BAD_DATA":
             return None
         if self.sysid is not None and m.get_srcSystem() != self.sysid:
+            return None
+        # Replies addressed to another client (the vehicle may send them on every link).
+        if getattr(m, "target_system", 0) not in (0, self.source_system) and m.get_type() in _ADDRESSED:
             return None
         t = getattr(m, "time_boot_ms", None)
         if isinstance(t, int) and t > self.sim_ms:

@@ -138,8 +138,8 @@ def test_int_mission_items_set_mode_mission_and_rtl_item(mav):
     items = square_mission(home_ll, mission_item_int, side=25.0, end=NAV_RTL)
     ack = c.upload(items)
     assert ack.type == mavlink.MAV_MISSION_ACCEPTED, ack
-    mc = c.recv("MISSION_CURRENT", c.wall(3))
-    assert mc.total == len(items) and mc.mission_state == mavlink.MISSION_STATE_NOT_STARTED, mc
+    mc = c.recv("MISSION_CURRENT", c.wall(3), cond=lambda m: m.total == len(items))
+    assert mc.mission_state == mavlink.MISSION_STATE_NOT_STARTED, mc
     c.arm()
     c.set_mode("MISSION")
     current, reached, pos_at, last = fly_and_watch(c, items, sim_s=240)
