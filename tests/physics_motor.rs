@@ -124,3 +124,25 @@ fn top_speed_on_full_battery_matches_seed002() {
     assert!((rpm - 12_180.0).abs() / 12_180.0 < 0.05);
     assert!((b.voltage_v - 20.0).abs() < 1.0);
 }
+
+#[test]
+fn derived_hover_command_holds_the_vehicle_through_esc_motor_and_battery() {
+    let af = Airframe::x650();
+    let c = af.hover_command_full_battery();
+    let mut p = free_flight(&af);
+    p.set_rotor_speeds(&[af.hover_rotor_speed_rad_s(); 4]);
+    for _ in 0..3000 {
+        p.step(&[c; 4], 1e-3);
+    }
+    let az = p.accel_ned_m_s2().z;
+    let vz = p.body().vel_ned_m_s.z;
+    let b = p.battery();
+    println!(
+        "hover command {c:.4}: after 3 s a_z {az:.2e} m/s^2, v_z {vz:.2e} m/s, {:.2} V {:.2} A, w {:.2} rad/s",
+        b.voltage_v,
+        b.current_a,
+        p.rotor_speed_rad_s()[0]
+    );
+    assert!(az.abs() < 0.01, "{az}");
+    assert!(vz.abs() < 0.05, "{vz}");
+}

@@ -743,6 +743,26 @@ mod tests {
     }
 
     #[test]
+    fn custom_rotor_list() {
+        let rotors = "\n[[rotor]]\nposition_frd_m = [0.2, 0.25, -0.03]\nspin = -1\n\
+            [[rotor]]\nposition_frd_m = [-0.2, -0.25, -0.03]\nspin = -1\n\
+            [[rotor]]\nposition_frd_m = [0.2, -0.25, -0.03]\nspin = 1\n\
+            [[rotor]]\nposition_frd_m = [-0.2, 0.25, -0.03]\nspin = 1\n";
+        let t = with("layout = \"x\"", "layout = \"custom\"") + rotors;
+        let a = parse(&t, "c.toml").unwrap();
+        assert_eq!(a.layout, Layout::Custom);
+        assert_eq!(a.rotors[1].position_frd_m, Vec3::new(-0.2, -0.25, -0.03));
+        assert_eq!(a.rotors[2].spin, 1.0);
+        // three rotors: refused
+        let cut = t.rfind("[[rotor]]").unwrap();
+        let e = parse(&t[..cut], "c.toml").unwrap_err();
+        assert_eq!(e.field, "rotor");
+        // bad spin
+        let e = parse(&t.replacen("spin = 1", "spin = 0.5", 1), "c.toml").unwrap_err();
+        assert_eq!(e.field, "rotor[2].spin");
+    }
+
+    #[test]
     fn seed000_inertia_formula_for_plus_layout_at_rotor_plane() {
         // rotors on the axes at z = 0: Ixx = body + 2 (prop_t + m r^2) + 2 prop_t + motors...
         let a = parse(
