@@ -54,14 +54,29 @@ fn plant_step(c: &mut Criterion) {
 
 criterion_group!(benches, plant_step);
 
-/// `QUADSITL_BENCH_STEPS=N` runs N hovering plant steps and exits; otherwise criterion.
+/// `QUADSITL_BENCH_STEPS=N` runs N hovering plant steps and exits (`QUADSITL_BENCH_NO_BLADE=1`:
+/// blade-element corrections off); otherwise criterion.
 fn main() {
     if let Some(n) = std::env::var("QUADSITL_BENCH_STEPS")
         .ok()
         .and_then(|s| s.parse::<u64>().ok())
     {
         let cmd = [Airframe::x650().hover_command_full_battery(); 4];
-        let template = hovering_plant(false);
+        let template = if std::env::var("QUADSITL_BENCH_NO_BLADE").is_ok() {
+            let mut af = Airframe::x650();
+            af.propeller.blade_element = None;
+            let mut p = Plant::new(
+                &af,
+                PlantConfig {
+                    ground: false,
+                    ..PlantConfig::default()
+                },
+            );
+            p.set_rotor_speeds(&[af.hover_rotor_speed_rad_s(); 4]);
+            p
+        } else {
+            hovering_plant(false)
+        };
         let mut p = template.clone();
         for j in 0..n {
             p.step(black_box(&cmd), black_box(1e-3));

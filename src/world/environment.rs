@@ -35,6 +35,34 @@ impl WindConfig {
     }
 }
 
+impl std::str::FromStr for WindConfig {
+    type Err = String;
+    /// Parse the CLI form `SPEED,FROM_DEG[,GUST]` (m/s, compass degrees, m/s).
+    fn from_str(s: &str) -> Result<WindConfig, String> {
+        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+        if parts.len() < 2 || parts.len() > 3 {
+            return Err(format!("wind `{s}`: expected SPEED,FROM_DEG[,GUST]"));
+        }
+        let num = |x: &str, what: &str| -> Result<f64, String> {
+            match x.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(format!("wind `{s}`: {what} `{x}` is not a finite number")),
+            }
+        };
+        let speed = num(parts[0], "SPEED")?;
+        let from = num(parts[1], "FROM_DEG")?;
+        let gust = if parts.len() == 3 {
+            num(parts[2], "GUST")?
+        } else {
+            0.0
+        };
+        if speed < 0.0 || gust < 0.0 {
+            return Err(format!("wind `{s}`: SPEED and GUST must be >= 0"));
+        }
+        Ok(WindConfig::from_speed_direction(speed, from, gust))
+    }
+}
+
 /// [s] correlation time of the gust process (a Dryden-like first-order Gauss-Markov
 /// filter; ≈ L/V for a 20 m turbulence scale at 10 m/s).
 pub const GUST_TIME_CONSTANT_S: f64 = 2.0;
@@ -101,6 +129,16 @@ mod tests {
     fn density_sea_level_and_1000m() {
         assert!((air_density_kg_m3(0.0) - 1.225).abs() < 1e-12);
         assert!((air_density_kg_m3(1000.0) - 1.1117).abs() < 1e-3);
+    }
+
+    #[test]
+    fn parses_cli_wind() {
+        let w: WindConfig = "4,0,1.5".parse().unwrap();
+        assert!((w.mean_ned_m_s - Vec3::new(-4.0, 0.0, 0.0)).norm() < 1e-12); // from north
+        assert_eq!(w.gust_m_s, 1.5);
+        assert!("4".parse::<WindConfig>().is_err());
+        assert!("-1,0".parse::<WindConfig>().is_err());
+        assert!("nan,0".parse::<WindConfig>().is_err());
     }
 
     #[test]

@@ -401,6 +401,35 @@ mod tests {
     }
 
     #[test]
+    fn gusts_are_reproducible_per_seed() {
+        let a = Airframe::x650();
+        let run = |seed: u64| {
+            let cfg = PlantConfig {
+                seed,
+                ground: false,
+                wind: WindConfig::from_speed_direction(3.0, 45.0, 2.0),
+                ..PlantConfig::default()
+            };
+            let mut p = Plant::new(&a, cfg);
+            let w = a.hover_rotor_speed_rad_s();
+            p.set_rotor_speeds(&[w; 4]);
+            for _ in 0..2000 {
+                p.step_rotor_speeds(&[w; 4], 1e-3);
+            }
+            *p.body()
+        };
+        assert_eq!(run(5), run(5));
+        assert_ne!(run(5).pos_ned_m, run(6).pos_ned_m);
+        // drag pulls the vehicle along with the wind (from the north-east -> south-west)
+        let b = run(5);
+        assert!(
+            b.vel_ned_m_s.x < 0.0 && b.vel_ned_m_s.y < 0.0,
+            "{}",
+            b.vel_ned_m_s
+        );
+    }
+
+    #[test]
     fn nan_command_is_zero() {
         let a = Airframe::x650();
         let mut p = Plant::new(&a, PlantConfig::default());
