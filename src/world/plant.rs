@@ -430,6 +430,33 @@ mod tests {
     }
 
     #[test]
+    fn soft_touchdown_lands_without_bounce() {
+        let a = Airframe::x650();
+        let mut p = Plant::new(&a, PlantConfig::default());
+        let mut s = *p.body();
+        s.pos_ned_m.z = -0.3; // dropped from 30 cm: touches down at ~2.4 m/s (< 3 m/s)
+        p.set_body(s);
+        assert_eq!(p.contact(), GroundContact::Airborne);
+        let mut touchdown_speed = 0.0;
+        for _ in 0..2000 {
+            let vz = p.body().vel_ned_m_s.z;
+            p.step(&[0.0; 4], 1e-3);
+            if touchdown_speed == 0.0 && p.contact() == GroundContact::OnGround {
+                touchdown_speed = vz;
+            }
+            if p.contact() == GroundContact::OnGround {
+                assert_eq!(p.body().pos_ned_m.z, 0.0); // never below, never bounces up
+            }
+        }
+        assert!(
+            touchdown_speed > 2.0 && touchdown_speed < 3.0,
+            "{touchdown_speed}"
+        );
+        assert_eq!(p.contact(), GroundContact::OnGround);
+        assert_eq!(p.body().vel_ned_m_s, Vec3::zeros());
+    }
+
+    #[test]
     fn nan_command_is_zero() {
         let a = Airframe::x650();
         let mut p = Plant::new(&a, PlantConfig::default());
