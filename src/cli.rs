@@ -176,7 +176,10 @@ fn fail(msg: impl std::fmt::Display) -> ExitCode {
 }
 
 /// Build the library's simulation config from the shared options.
-fn sim_config(a: &SimArgs, default_speedup: f64) -> Result<quadsitl::sim::config::SimConfig, String> {
+fn sim_config(
+    a: &SimArgs,
+    default_speedup: f64,
+) -> Result<quadsitl::sim::config::SimConfig, String> {
     use quadsitl::sim::config::{parse_home, parse_wind, SimConfig};
     let airframe = quadsitl::world::Airframe::load(&a.airframe).map_err(|e| e.to_string())?;
     let mut cfg = SimConfig::new(airframe);
@@ -192,11 +195,17 @@ fn sim_config(a: &SimArgs, default_speedup: f64) -> Result<quadsitl::sim::config
     }
     cfg.speedup = speedup;
     if !(a.physics_hz.is_finite() && (100.0..=10_000.0).contains(&a.physics_hz)) {
-        return Err(format!("--physics-hz {}: must be within 100..10000", a.physics_hz));
+        return Err(format!(
+            "--physics-hz {}: must be within 100..10000",
+            a.physics_hz
+        ));
     }
     cfg.physics_hz = a.physics_hz;
     if a.vehicles == 0 || a.vehicles > 10_000 {
-        return Err(format!("--vehicles {}: must be within 1..10000", a.vehicles));
+        return Err(format!(
+            "--vehicles {}: must be within 1..10000",
+            a.vehicles
+        ));
     }
     if u32::from(a.sysid) + a.vehicles - 1 > 255 || a.sysid == 0 {
         return Err(format!(
@@ -205,7 +214,10 @@ fn sim_config(a: &SimArgs, default_speedup: f64) -> Result<quadsitl::sim::config
         ));
     }
     if !(a.spacing.is_finite() && a.spacing >= 0.0) {
-        return Err(format!("--spacing {}: must be a finite number >= 0", a.spacing));
+        return Err(format!(
+            "--spacing {}: must be a finite number >= 0",
+            a.spacing
+        ));
     }
     cfg.vehicles = a.vehicles;
     cfg.sysid = a.sysid;
@@ -235,7 +247,11 @@ fn cmd_run(a: RunArgs) -> ExitCode {
         for v in vehicles.iter_mut() {
             use quadsitl::autopilot::api::VehicleApi;
             if let Err((seq, e)) = v.autopilot.replace_mission(file.items.clone()) {
-                let n = file.numbers.get(usize::from(seq)).copied().unwrap_or(u32::from(seq));
+                let n = file
+                    .numbers
+                    .get(usize::from(seq))
+                    .copied()
+                    .unwrap_or(u32::from(seq));
                 return fail(format!("{}: item {n}: {e}", path.display()));
             }
         }
@@ -262,7 +278,10 @@ fn cmd_fly(a: FlyArgs) -> ExitCode {
         }
     }
     if !(a.timeout.is_finite() && a.timeout > 0.0) {
-        return fail(format!("--timeout {}: must be a positive number of seconds", a.timeout));
+        return fail(format!(
+            "--timeout {}: must be a positive number of seconds",
+            a.timeout
+        ));
     }
     let state_log: Option<Box<dyn std::io::Write>> = match &a.state_log {
         Some(p) => match std::fs::File::create(p) {
@@ -271,7 +290,10 @@ fn cmd_fly(a: FlyArgs) -> ExitCode {
         },
         None => None,
     };
-    let opts = quadsitl::sim::fly::FlyOptions { timeout_s: a.timeout, state_log };
+    let opts = quadsitl::sim::fly::FlyOptions {
+        timeout_s: a.timeout,
+        state_log,
+    };
     match quadsitl::sim::fly::fly(&cfg, file.items, file.numbers, opts) {
         Ok(report) => {
             match serde_json::to_string_pretty(&report) {
@@ -482,10 +504,16 @@ fn cmd_bench(a: BenchArgs) -> ExitCode {
         Err(e) => return fail(e),
     };
     if a.vehicles == 0 || a.vehicles > 100_000 {
-        return fail(format!("--vehicles {}: must be within 1..100000", a.vehicles));
+        return fail(format!(
+            "--vehicles {}: must be within 1..100000",
+            a.vehicles
+        ));
     }
     if !(a.seconds.is_finite() && a.seconds > 0.0) {
-        return fail(format!("--seconds {}: must be a positive number", a.seconds));
+        return fail(format!(
+            "--seconds {}: must be a positive number",
+            a.seconds
+        ));
     }
     let mut cfg = quadsitl::sim::config::SimConfig::new(airframe);
     cfg.vehicles = a.vehicles;
@@ -502,7 +530,10 @@ fn cmd_bench(a: BenchArgs) -> ExitCode {
         println!("wall time            {:.3} s", r.wall_time_s);
         println!("vehicle steps / s    {:.0}", r.steps_per_s);
         println!("real-time factor     {:.1}x", r.realtime_factor);
-        println!("ns per vehicle step  {:.0} (per core)", r.ns_per_vehicle_step);
+        println!(
+            "ns per vehicle step  {:.0} (per core)",
+            r.ns_per_vehicle_step
+        );
     }
     ExitCode::SUCCESS
 }

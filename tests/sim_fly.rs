@@ -9,11 +9,17 @@ fn bin() -> &'static str {
 }
 
 fn mission(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("missions").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("missions")
+        .join(name)
 }
 
 fn fly(args: &[&str]) -> (i32, serde_json::Value, String) {
-    let out = Command::new(bin()).arg("fly").args(args).output().expect("run quadsitl fly");
+    let out = Command::new(bin())
+        .arg("fly")
+        .args(args)
+        .output()
+        .expect("run quadsitl fly");
     let stdout = String::from_utf8_lossy(&out.stdout).to_string();
     let stderr = String::from_utf8_lossy(&out.stderr).to_string();
     let report = serde_json::from_str(&stdout).unwrap_or(serde_json::Value::Null);
@@ -30,7 +36,12 @@ fn lake_mission_is_flown_within_two_metres_of_the_plan() {
     let xt = r["max_cross_track_m"].as_f64().unwrap();
     assert!(xt < 2.0, "max cross-track {xt} m");
     // Every positional item of the file was reached, in order.
-    let reached: Vec<u64> = r["items_reached"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
+    let reached: Vec<u64> = r["items_reached"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap())
+        .collect();
     let text = std::fs::read_to_string(&m).unwrap();
     let file_items: Vec<u64> = text
         .lines()
@@ -38,7 +49,12 @@ fn lake_mission_is_flown_within_two_metres_of_the_plan() {
         .filter_map(|l| l.split_whitespace().next()?.parse().ok())
         .collect();
     assert_eq!(reached, file_items, "items reached in file order");
-    for key in ["sim_time_s", "wall_time_s", "distance_m", "battery_used_pct"] {
+    for key in [
+        "sim_time_s",
+        "wall_time_s",
+        "distance_m",
+        "battery_used_pct",
+    ] {
         assert!(r[key].as_f64().unwrap() > 0.0, "{key} = {}", r[key]);
     }
     assert_eq!(r["final_position"].as_array().unwrap().len(), 3);
@@ -52,7 +68,15 @@ fn same_seed_gives_the_same_flight_bit_for_bit() {
     let logs: Vec<Vec<u8>> = (0..2)
         .map(|i| {
             let log = dir.join(format!("state{i}.csv"));
-            let (code, r, err) = fly(&[m.to_str().unwrap(), "--seed", "7", "--wind", "4,90,2", "--state-log", log.to_str().unwrap()]);
+            let (code, r, err) = fly(&[
+                m.to_str().unwrap(),
+                "--seed",
+                "7",
+                "--wind",
+                "4,90,2",
+                "--state-log",
+                log.to_str().unwrap(),
+            ]);
             assert_eq!(code, 0, "{r}\n{err}");
             std::fs::read(&log).unwrap()
         })
@@ -61,9 +85,20 @@ fn same_seed_gives_the_same_flight_bit_for_bit() {
     assert!(logs[0] == logs[1], "two runs with the same seed differ");
     // A different seed changes the gusts, and so the flight.
     let log = dir.join("state_other.csv");
-    let (code, _, err) = fly(&[m.to_str().unwrap(), "--seed", "8", "--wind", "4,90,2", "--state-log", log.to_str().unwrap()]);
+    let (code, _, err) = fly(&[
+        m.to_str().unwrap(),
+        "--seed",
+        "8",
+        "--wind",
+        "4,90,2",
+        "--state-log",
+        log.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
-    assert!(std::fs::read(&log).unwrap() != logs[0], "a different seed gave the same flight");
+    assert!(
+        std::fs::read(&log).unwrap() != logs[0],
+        "a different seed gave the same flight"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -18,7 +18,8 @@ pub const PARAMS: &[ParamDef] = &[
         min: -1.0,
         max: 20.0,
         unit: "s",
-        description: "Auto-disarm if armed on the ground and not taken off within this time (-1 = off)",
+        description:
+            "Auto-disarm if armed on the ground and not taken off within this time (-1 = off)",
     },
     ParamDef {
         name: "COM_DISARM_LAND",
@@ -100,9 +101,16 @@ pub fn check_arm(s: &CommanderState, force: bool) -> CommandResult {
     if !s.home_set {
         return CommandResult::TemporarilyRejected("Arming denied: home position not set".into());
     }
-    if matches!(s.mode, FlightMode::Manual | FlightMode::Altitude | FlightMode::Position) {
+    if matches!(
+        s.mode,
+        FlightMode::Manual | FlightMode::Altitude | FlightMode::Position
+    ) {
         if let Some(t) = s.manual_throttle {
-            let limit = if s.mode == FlightMode::Manual { 0.1 } else { 0.6 };
+            let limit = if s.mode == FlightMode::Manual {
+                0.1
+            } else {
+                0.6
+            };
             if t > limit {
                 return CommandResult::Denied(format!(
                     "Arming denied: throttle {:.0}% above {:.0}%",
@@ -145,8 +153,13 @@ pub fn check_mode(s: &CommanderState, mode: FlightMode) -> CommandResult {
         FlightMode::Takeoff if !s.armed => {
             CommandResult::Denied("Takeoff rejected: vehicle not armed".into())
         }
-        FlightMode::Takeoff | FlightMode::Land | FlightMode::ReturnToLaunch | FlightMode::Mission
-        | FlightMode::Hold | FlightMode::Position | FlightMode::Altitude
+        FlightMode::Takeoff
+        | FlightMode::Land
+        | FlightMode::ReturnToLaunch
+        | FlightMode::Mission
+        | FlightMode::Hold
+        | FlightMode::Position
+        | FlightMode::Altitude
             if !s.gps_fix && mode != FlightMode::Altitude =>
         {
             CommandResult::TemporarilyRejected(format!("{mode:?} rejected: no GPS fix"))
@@ -198,43 +211,95 @@ mod tests {
     #[test]
     fn arming_checks() {
         assert_eq!(check_arm(&ready(), false), CommandResult::Accepted);
-        let no_gps = CommanderState { gps_fix: false, ..ready() };
-        assert!(matches!(check_arm(&no_gps, false), CommandResult::TemporarilyRejected(_)));
+        let no_gps = CommanderState {
+            gps_fix: false,
+            ..ready()
+        };
+        assert!(matches!(
+            check_arm(&no_gps, false),
+            CommandResult::TemporarilyRejected(_)
+        ));
         assert_eq!(check_arm(&no_gps, true), CommandResult::Accepted);
-        let crashed = CommanderState { crashed: true, ..ready() };
-        assert!(matches!(check_arm(&crashed, true), CommandResult::Denied(_)));
+        let crashed = CommanderState {
+            crashed: true,
+            ..ready()
+        };
+        assert!(matches!(
+            check_arm(&crashed, true),
+            CommandResult::Denied(_)
+        ));
         let throttle_up = CommanderState {
             mode: FlightMode::Manual,
             manual_throttle: Some(0.5),
             ..ready()
         };
-        assert!(matches!(check_arm(&throttle_up, false), CommandResult::Denied(_)));
+        assert!(matches!(
+            check_arm(&throttle_up, false),
+            CommandResult::Denied(_)
+        ));
     }
 
     #[test]
     fn disarm_in_air_needs_force() {
-        let flying = CommanderState { armed: true, landed: LandedState::InAir, ..ready() };
-        assert!(matches!(check_disarm(&flying, false), CommandResult::Denied(_)));
+        let flying = CommanderState {
+            armed: true,
+            landed: LandedState::InAir,
+            ..ready()
+        };
+        assert!(matches!(
+            check_disarm(&flying, false),
+            CommandResult::Denied(_)
+        ));
         assert_eq!(check_disarm(&flying, true), CommandResult::Accepted);
-        let landed = CommanderState { armed: true, ..ready() };
+        let landed = CommanderState {
+            armed: true,
+            ..ready()
+        };
         assert_eq!(check_disarm(&landed, false), CommandResult::Accepted);
     }
 
     #[test]
     fn mode_checks() {
-        assert!(matches!(check_mode(&ready(), FlightMode::Mission), CommandResult::Denied(_)));
-        let with_mission = CommanderState { mission_count: 3, ..ready() };
-        assert_eq!(check_mode(&with_mission, FlightMode::Mission), CommandResult::Accepted);
-        assert!(matches!(check_mode(&ready(), FlightMode::Offboard), CommandResult::Denied(_)));
-        assert!(matches!(check_mode(&ready(), FlightMode::Takeoff), CommandResult::Denied(_)));
+        assert!(matches!(
+            check_mode(&ready(), FlightMode::Mission),
+            CommandResult::Denied(_)
+        ));
+        let with_mission = CommanderState {
+            mission_count: 3,
+            ..ready()
+        };
+        assert_eq!(
+            check_mode(&with_mission, FlightMode::Mission),
+            CommandResult::Accepted
+        );
+        assert!(matches!(
+            check_mode(&ready(), FlightMode::Offboard),
+            CommandResult::Denied(_)
+        ));
+        assert!(matches!(
+            check_mode(&ready(), FlightMode::Takeoff),
+            CommandResult::Denied(_)
+        ));
     }
 
     #[test]
     fn takeoff_checks() {
-        assert!(matches!(check_takeoff(&ready(), 10.0), CommandResult::Denied(_)));
-        let armed = CommanderState { armed: true, ..ready() };
+        assert!(matches!(
+            check_takeoff(&ready(), 10.0),
+            CommandResult::Denied(_)
+        ));
+        let armed = CommanderState {
+            armed: true,
+            ..ready()
+        };
         assert_eq!(check_takeoff(&armed, 10.0), CommandResult::Accepted);
-        assert!(matches!(check_takeoff(&armed, 0.2), CommandResult::Denied(_)));
-        assert!(matches!(check_takeoff(&armed, f64::NAN), CommandResult::Denied(_)));
+        assert!(matches!(
+            check_takeoff(&armed, 0.2),
+            CommandResult::Denied(_)
+        ));
+        assert!(matches!(
+            check_takeoff(&armed, f64::NAN),
+            CommandResult::Denied(_)
+        ));
     }
 }

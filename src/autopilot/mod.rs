@@ -16,5 +16,6 @@ pub mod mission;
 pub mod navigator;
 pub mod params;
 pub mod status;
+pub mod vehicle;
 
 pub use estimate::StateEstimate;

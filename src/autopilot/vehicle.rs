@@ -15,7 +15,8 @@ use crate::autopilot::status::{
 };
 use crate::autopilot::StateEstimate;
 use crate::geo::LocalFrame;
-use crate::world::{Airframe, SensorSample};
+use crate::world::sensors::SensorSample;
+use crate::world::Airframe;
 use crate::{Quat, Vec3};
 
 /// MAV_SEVERITY values used in STATUSTEXT events.
@@ -33,6 +34,9 @@ const TOUCHDOWN_HEIGHT_M: f64 = 0.3;
 const TOUCHDOWN_VZ_M_S: f64 = 0.25;
 /// Time the touchdown conditions must hold [µs].
 const TOUCHDOWN_HOLD_US: u64 = 500_000;
+/// Navigator period [µs]: it runs at 50 Hz, as PX4's navigator does; the controller
+/// tracks its latest task at every tick in between.
+const NAV_PERIOD_US: u64 = 20_000;
 /// Height above home at which a climbing vehicle counts as airborne [m].
 const LIFTOFF_HEIGHT_M: f64 = 0.5;
 
@@ -69,6 +73,9 @@ pub struct Autopilot {
     battery: BatteryReport,
     motor_cmd: [f64; 4],
     last_task: FlightTask,
+    /// The navigator's latest task and when it is due again [µs].
+    nav_task: FlightTask,
+    next_nav_us: u64,
 }
 
 impl Autopilot {
@@ -135,11 +142,19 @@ impl Autopilot {
             battery,
             motor_cmd: [0.0; 4],
             last_task: FlightTask::Idle,
+            nav_task: FlightTask::Idle,
+            next_nav_us: 0,
         }
     }
 
     /// One control tick: sensors in, motor commands (0..1) out. Called every physics step.
-    pub fn update(&mut self, sample: &SensorSample, battery: BatteryReport, now_us: u64, dt_s: f64) -> [f64; 4] {
+    pub fn update(
+        &mut self,
+        sample: &SensorSample,
+        battery: BatteryReport,
+        now_us: u64,
+        dt_s: f64,
+    ) -> [f64; 4] {
         self.now_us = now_us;
         self.battery = battery;
         self.est = self.estimator.update(sample);
@@ -164,7 +179,10 @@ impl Autopilot {
         if !self.crashed {
             self.crashed = true;
             self.armed = false;
-            self.text(severity::CRITICAL, format!("Crash: touchdown at {impact_m_s:.1} m/s, motors stopped"));
+            self.text(
+                severity::CRITICAL,
+                format!("Crash: touchdown at {impact_m_s:.1} m/s, motors stopped"),
+            );
         }
     }
 
@@ -196,7 +214,11 @@ impl Autopilot {
         s.battery = self.battery;
         s.mission_count = self.mission.len() as u16;
         s.mission_current = self.navigator.current();
-        s.mission_state = if self.mission.is_empty() { MissionState::NoMission } else { self.navigator.mission_state() };
+        s.mission_state = if self.mission.is_empty() {
+            MissionState::NoMission
+        } else {
+            self.navigator.mission_state()
+        };
         s.load = load;
     }
 
@@ -268,13 +290,21 @@ impl Autopilot {
     fn nav_set_mode(&mut self, mode: NavMode) {
         let est = self.nav_estimate();
         self.navigator.set_mode(mode, &est, &self.nav_frame);
+        self.next_nav_us = self.now_us;
     }
 
-    /// Run the navigator; its task comes back in the estimate's frame.
+    /// Run the navigator when it is due (50 Hz, and at once after a mode change); its
+    /// task comes back in the estimate's frame.
     fn nav_update(&mut self) -> FlightTask {
-        let est = self.nav_estimate();
-        let task = self.navigator.update(&est, &self.nav_frame, self.now_us, &mut self.events);
-        translate(task, &self.home_offset_ned_m)
+        if self.now_us >= self.next_nav_us {
+            self.next_nav_us = self.now_us + NAV_PERIOD_US;
+            let est = self.nav_estimate();
+            let task = self
+                .navigator
+                .update(&est, &self.nav_frame, self.now_us, &mut self.events);
+            self.nav_task = translate(task, &self.home_offset_ned_m);
+        }
+        self.nav_task
     }
 
     fn text(&mut self, severity: u8, text: String) {
@@ -291,7 +321,9 @@ impl Autopilot {
             home_set: self.home.is_some(),
             crashed: self.crashed,
             mission_count: self.mission.len() as u16,
-            offboard_fresh: self.fresh(self.offboard.as_ref(), "COM_OF_LOSS_T").is_some(),
+            offboard_fresh: self
+                .fresh(self.offboard.as_ref(), "COM_OF_LOSS_T")
+                .is_some(),
             manual_throttle: match self.manual {
                 Some((Setpoint::Manual(m), _)) => Some(m.throttle),
                 _ => None,
@@ -303,7 +335,8 @@ impl Autopilot {
     /// The setpoint in `slot` if it is younger than the loss timeout `param`.
     fn fresh(&self, slot: Option<&(Setpoint, u64)>, param: &str) -> Option<Setpoint> {
         let timeout_us = (self.params.get(param) * 1e6) as u64;
-        slot.filter(|(_, t)| self.now_us.saturating_sub(*t) <= timeout_us).map(|(sp, _)| *sp)
+        slot.filter(|(_, t)| self.now_us.saturating_sub(*t) <= timeout_us)
+            .map(|(sp, _)| *sp)
     }
 
     /// Enter `mode`, telling the navigator what to do.
@@ -348,7 +381,8 @@ impl Autopilot {
         if self.landed == LandedState::OnGround {
             let prflt = self.params.get("COM_DISARM_PRFLT");
             let idle_on_ground = matches!(self.mode, FlightMode::Hold | FlightMode::Land)
-                || (self.mode == FlightMode::Mission && self.navigator.mission_state() == MissionState::Complete);
+                || (self.mode == FlightMode::Mission
+                    && self.navigator.mission_state() == MissionState::Complete);
             if let Some(landed_at) = self.landed_at_us {
                 let t = self.params.get("COM_DISARM_LAND");
                 if t >= 0.0 && self.now_us.saturating_sub(landed_at) as f64 * 1e-6 >= t {
@@ -373,9 +407,16 @@ impl Autopilot {
                     yaw_rad: t.yaw_rad,
                     yaw_rate_rad_s: t.yaw_rate_rad_s,
                 },
-                Some(Setpoint::Attitude(a)) => FlightTask::Attitude { att: a.att, rate_frd_rad_s: a.rate_frd_rad_s, thrust: a.thrust },
+                Some(Setpoint::Attitude(a)) => FlightTask::Attitude {
+                    att: a.att,
+                    rate_frd_rad_s: a.rate_frd_rad_s,
+                    thrust: a.thrust,
+                },
                 _ => {
-                    self.text(severity::WARNING, "Offboard setpoints lost: holding position".into());
+                    self.text(
+                        severity::WARNING,
+                        "Offboard setpoints lost: holding position".into(),
+                    );
                     self.enter_mode(FlightMode::Hold);
                     self.nav_update()
                 }
@@ -396,7 +437,10 @@ impl Autopilot {
                     },
                     _ if self.landed == LandedState::OnGround => FlightTask::Idle,
                     _ => {
-                        self.text(severity::WARNING, "Manual control lost: holding position".into());
+                        self.text(
+                            severity::WARNING,
+                            "Manual control lost: holding position".into(),
+                        );
                         self.enter_mode(FlightMode::Hold);
                         self.nav_update()
                     }
@@ -436,7 +480,9 @@ impl Autopilot {
                     self.landed = LandedState::InAir;
                 } else if self.mode == FlightMode::Takeoff && self.navigator.takeoff_done() {
                     self.landed = LandedState::InAir;
-                } else if height > 2.0 * LIFTOFF_HEIGHT_M && !matches!(task, FlightTask::Takeoff { .. }) {
+                } else if height > 2.0 * LIFTOFF_HEIGHT_M
+                    && !matches!(task, FlightTask::Takeoff { .. })
+                {
                     self.landed = LandedState::InAir;
                 }
             }
@@ -452,7 +498,9 @@ impl Autopilot {
             }
         }
         // Touchdown: low, not moving vertically, for a while (any airborne state).
-        if self.landed != LandedState::OnGround && self.landed != LandedState::TakingOff || (self.landed == LandedState::TakingOff && !self.armed) {
+        if self.landed != LandedState::OnGround && self.landed != LandedState::TakingOff
+            || (self.landed == LandedState::TakingOff && !self.armed)
+        {
             if height < TOUCHDOWN_HEIGHT_M && vz.abs() < TOUCHDOWN_VZ_M_S {
                 let since = *self.touchdown_since_us.get_or_insert(self.now_us);
                 if self.now_us - since >= TOUCHDOWN_HOLD_US {
@@ -499,7 +547,9 @@ impl VehicleApi for Autopilot {
                 };
                 let r = commander::check_takeoff(&s, rel);
                 if r == CommandResult::Accepted {
-                    self.nav_set_mode(NavMode::Takeoff { alt_amsl_m: Some(home_alt + rel) });
+                    self.nav_set_mode(NavMode::Takeoff {
+                        alt_amsl_m: Some(home_alt + rel),
+                    });
                     self.mode = FlightMode::Takeoff;
                 }
                 r
@@ -528,7 +578,13 @@ impl VehicleApi for Autopilot {
                 }
                 self.switch_mode(&s, FlightMode::Mission)
             }
-            Command::Reposition { lat_deg, lon_deg, alt_amsl_m, speed_m_s, yaw_rad } => {
+            Command::Reposition {
+                lat_deg,
+                lon_deg,
+                alt_amsl_m,
+                speed_m_s,
+                yaw_rad,
+            } => {
                 if !self.armed || self.landed == LandedState::OnGround {
                     CommandResult::Denied("Reposition denied: vehicle not flying".into())
                 } else {
@@ -538,7 +594,11 @@ impl VehicleApi for Autopilot {
                         lon_deg: lon_deg.unwrap_or(here.lon_deg),
                         alt_amsl_m: alt_amsl_m.unwrap_or(here.alt_amsl_m),
                     };
-                    self.nav_set_mode(NavMode::Reposition { target, speed_m_s, yaw_rad });
+                    self.nav_set_mode(NavMode::Reposition {
+                        target,
+                        speed_m_s,
+                        yaw_rad,
+                    });
                     self.mode = FlightMode::Hold;
                     CommandResult::Accepted
                 }
@@ -561,7 +621,10 @@ impl VehicleApi for Autopilot {
                 if usize::from(seq) < self.mission.len() && self.navigator.set_current(seq) {
                     CommandResult::Accepted
                 } else {
-                    CommandResult::Denied(format!("Set current denied: item {seq} outside mission of {}", self.mission.len()))
+                    CommandResult::Denied(format!(
+                        "Set current denied: item {seq} outside mission of {}",
+                        self.mission.len()
+                    ))
                 }
             }
         };
@@ -631,7 +694,10 @@ impl Autopilot {
     /// Log a refusal's reason (the link sends it to the client as STATUSTEXT) and pass the
     /// result on.
     fn refuse(&mut self, r: CommandResult) -> CommandResult {
-        if let CommandResult::Denied(why) | CommandResult::TemporarilyRejected(why) | CommandResult::Failed(why) = &r {
+        if let CommandResult::Denied(why)
+        | CommandResult::TemporarilyRejected(why)
+        | CommandResult::Failed(why) = &r
+        {
             tracing::warn!(target: "autopilot", "{why}");
         }
         r
@@ -645,23 +711,54 @@ fn translate(task: FlightTask, offset: &Vec3) -> FlightTask {
     }
     let xy = |p: [f64; 2]| [p[0] + offset.x, p[1] + offset.y];
     match task {
-        FlightTask::Hold { pos_ned_m, yaw_rad } => FlightTask::Hold { pos_ned_m: pos_ned_m + offset, yaw_rad },
-        FlightTask::Line { from_ned_m, to_ned_m, cruise_m_s, end_m_s, yaw_rad } => FlightTask::Line {
+        FlightTask::Hold { pos_ned_m, yaw_rad } => FlightTask::Hold {
+            pos_ned_m: pos_ned_m + offset,
+            yaw_rad,
+        },
+        FlightTask::Line {
+            from_ned_m,
+            to_ned_m,
+            cruise_m_s,
+            end_m_s,
+            yaw_rad,
+        } => FlightTask::Line {
             from_ned_m: from_ned_m + offset,
             to_ned_m: to_ned_m + offset,
             cruise_m_s,
             end_m_s,
             yaw_rad,
         },
-        FlightTask::Takeoff { xy_ned_m, alt_ned_z_m, yaw_rad } => {
-            FlightTask::Takeoff { xy_ned_m: xy(xy_ned_m), alt_ned_z_m: alt_ned_z_m + offset.z, yaw_rad }
-        }
-        FlightTask::Land { xy_ned_m, descent_m_s, yaw_rad } => {
-            FlightTask::Land { xy_ned_m: xy_ned_m.map(xy), descent_m_s, yaw_rad }
-        }
-        FlightTask::Trajectory { pos_ned_m, vel_ned_m_s, accel_ned_m_s2, yaw_rad, yaw_rate_rad_s } => {
-            FlightTask::Trajectory { pos_ned_m: pos_ned_m.map(|p| p + offset), vel_ned_m_s, accel_ned_m_s2, yaw_rad, yaw_rate_rad_s }
-        }
+        FlightTask::Takeoff {
+            xy_ned_m,
+            alt_ned_z_m,
+            yaw_rad,
+        } => FlightTask::Takeoff {
+            xy_ned_m: xy(xy_ned_m),
+            alt_ned_z_m: alt_ned_z_m + offset.z,
+            yaw_rad,
+        },
+        FlightTask::Land {
+            xy_ned_m,
+            descent_m_s,
+            yaw_rad,
+        } => FlightTask::Land {
+            xy_ned_m: xy_ned_m.map(xy),
+            descent_m_s,
+            yaw_rad,
+        },
+        FlightTask::Trajectory {
+            pos_ned_m,
+            vel_ned_m_s,
+            accel_ned_m_s2,
+            yaw_rad,
+            yaw_rate_rad_s,
+        } => FlightTask::Trajectory {
+            pos_ned_m: pos_ned_m.map(|p| p + offset),
+            vel_ned_m_s,
+            accel_ned_m_s2,
+            yaw_rad,
+            yaw_rate_rad_s,
+        },
         other => other,
     }
 }

@@ -33,7 +33,11 @@ pub struct BenchReport {
 /// which they arm and take off.
 pub fn bench(cfg: &SimConfig, seconds: f64) -> BenchReport {
     let mut vehicles = build_vehicles(cfg);
-    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(vehicles.len()).max(1);
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .min(vehicles.len())
+        .max(1);
     let chunk = vehicles.len().div_ceil(threads);
     let hz = cfg.physics_hz;
     let warmup_steps = (20.0 * hz) as u64;
@@ -52,7 +56,10 @@ pub fn bench(cfg: &SimConfig, seconds: f64) -> BenchReport {
                 })
             })
             .collect();
-        handles.into_iter().map(|h| h.join().unwrap_or(f64::NAN)).fold(0.0, f64::max)
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or(f64::NAN))
+            .fold(0.0, f64::max)
     });
     let total_steps = steps as f64 * cfg.vehicles as f64;
     let sim_time_s = steps as f64 / hz;
@@ -67,7 +74,13 @@ pub fn bench(cfg: &SimConfig, seconds: f64) -> BenchReport {
     }
 }
 
-fn run_steps(vehicles: &mut [SimVehicle], clock: &mut SimClock, dt: f64, steps: u64, takeoff: bool) {
+fn run_steps(
+    vehicles: &mut [SimVehicle],
+    clock: &mut SimClock,
+    dt: f64,
+    steps: u64,
+    takeoff: bool,
+) {
     for _ in 0..steps {
         let now = clock.now_us();
         for v in vehicles.iter_mut() {
@@ -76,7 +89,10 @@ fn run_steps(vehicles: &mut [SimVehicle], clock: &mut SimClock, dt: f64, steps: 
                 v.refresh_status();
                 if v.autopilot.status().armable {
                     let _ = v.autopilot.command(Command::Arm { force: false });
-                    let _ = v.autopilot.command(Command::Takeoff { alt_amsl_m: None, yaw_rad: None });
+                    let _ = v.autopilot.command(Command::Takeoff {
+                        alt_amsl_m: None,
+                        yaw_rad: None,
+                    });
                 }
             }
         }

@@ -17,12 +17,19 @@ pub struct SimClock {
 impl SimClock {
     /// A clock at t = 0 advancing `step_us` [µs] per physics step (≥ 1).
     pub fn new(step_us: u64) -> Self {
-        Self { now_us: 0, step_us: step_us.max(1) }
+        Self {
+            now_us: 0,
+            step_us: step_us.max(1),
+        }
     }
 
     /// A clock for a physics rate [Hz]; the step is rounded to whole microseconds.
     pub fn from_rate_hz(rate_hz: f64) -> Self {
-        let step = if rate_hz.is_finite() && rate_hz > 0.0 { (1e6 / rate_hz).round() } else { 1000.0 };
+        let step = if rate_hz.is_finite() && rate_hz > 0.0 {
+            (1e6 / rate_hz).round()
+        } else {
+            1000.0
+        };
         Self::new(step.clamp(1.0, 1e6) as u64)
     }
 

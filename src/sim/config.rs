@@ -8,7 +8,11 @@ use crate::world::{Airframe, PlantConfig, WindConfig};
 use crate::Vec3;
 
 /// The default home: Garaši lake shore, Serbia (seed 003's first waypoint), 296 m AMSL.
-pub const DEFAULT_HOME: GeoPoint = GeoPoint { lat_deg: 44.289133, lon_deg: 20.440053, alt_amsl_m: 295.7 };
+pub const DEFAULT_HOME: GeoPoint = GeoPoint {
+    lat_deg: 44.289133,
+    lon_deg: 20.440053,
+    alt_amsl_m: 295.7,
+};
 
 /// Everything a simulation run needs.
 #[derive(Clone, Debug)]
@@ -57,7 +61,11 @@ impl SimConfig {
         let cols = (self.vehicles as f64).sqrt().ceil().max(1.0) as u32;
         let (row, col) = (i / cols, i % cols);
         let frame = LocalFrame::new(self.home);
-        let mut p = frame.to_geo(&Vec3::new(row as f64 * self.spacing_m, col as f64 * self.spacing_m, 0.0));
+        let mut p = frame.to_geo(&Vec3::new(
+            row as f64 * self.spacing_m,
+            col as f64 * self.spacing_m,
+            0.0,
+        ));
         p.alt_amsl_m = self.home.alt_amsl_m;
         p
     }
@@ -65,7 +73,9 @@ impl SimConfig {
     /// Plant configuration of vehicle `i` (its own seed, so vehicles are independent).
     pub fn plant_config(&self, i: u32) -> PlantConfig {
         PlantConfig {
-            seed: self.seed.wrapping_add(u64::from(i).wrapping_mul(0x9E37_79B9_7F4A_7C15)),
+            seed: self
+                .seed
+                .wrapping_add(u64::from(i).wrapping_mul(0x9E37_79B9_7F4A_7C15)),
             wind: self.wind.clone(),
             ground: true,
             home_alt_amsl_m: self.home.alt_amsl_m,
@@ -78,8 +88,15 @@ fn numbers(option: &str, s: &str, min: usize, max: usize) -> Result<Vec<f64>, St
     let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
     let v = v.map_err(|e| format!("--{option} {s:?}: {e}"))?;
     if v.len() < min || v.len() > max {
-        let want = if min == max { format!("{min}") } else { format!("{min} to {max}") };
-        return Err(format!("--{option} {s:?}: expected {want} comma-separated numbers, got {}", v.len()));
+        let want = if min == max {
+            format!("{min}")
+        } else {
+            format!("{min} to {max}")
+        };
+        return Err(format!(
+            "--{option} {s:?}: expected {want} comma-separated numbers, got {}",
+            v.len()
+        ));
     }
     if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
         return Err(format!("--{option} {s:?}: {bad} is not a finite number"));
@@ -94,12 +111,22 @@ pub fn parse_home(s: &str) -> Result<GeoPoint, String> {
         return Err(format!("--home {s:?}: latitude {} outside -90..90", v[0]));
     }
     if !(-180.0..=180.0).contains(&v[1]) {
-        return Err(format!("--home {s:?}: longitude {} outside -180..180", v[1]));
+        return Err(format!(
+            "--home {s:?}: longitude {} outside -180..180",
+            v[1]
+        ));
     }
     if !(-500.0..=9000.0).contains(&v[2]) {
-        return Err(format!("--home {s:?}: altitude {} m outside -500..9000", v[2]));
+        return Err(format!(
+            "--home {s:?}: altitude {} m outside -500..9000",
+            v[2]
+        ));
     }
-    Ok(GeoPoint { lat_deg: v[0], lon_deg: v[1], alt_amsl_m: v[2] })
+    Ok(GeoPoint {
+        lat_deg: v[0],
+        lon_deg: v[1],
+        alt_amsl_m: v[2],
+    })
 }
 
 /// Parse `SPEED,FROM_DEG[,GUST]`: mean wind [m/s], compass direction it blows from [deg],
@@ -115,7 +142,10 @@ pub fn parse_wind(s: &str) -> Result<WindConfig, String> {
     }
     // Wind from `from_deg` blows toward from_deg + 180.
     let to = (from_deg + 180.0).to_radians();
-    Ok(WindConfig { mean_ned_m_s: Vec3::new(speed * to.cos(), speed * to.sin(), 0.0), gust_m_s: gust })
+    Ok(WindConfig {
+        mean_ned_m_s: Vec3::new(speed * to.cos(), speed * to.sin(), 0.0),
+        gust_m_s: gust,
+    })
 }
 
 #[cfg(test)]

@@ -63,16 +63,28 @@ pub struct FlyOptions {
 fn distance_to_segment(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
     let ab = b - a;
     let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (a + ab * t - p).norm()
 }
 
 /// Fly `items` (numbered `numbers` in the file) on vehicle 0 of `cfg`.
-pub fn fly(cfg: &SimConfig, items: Vec<MissionItem>, numbers: Vec<u32>, mut opts: FlyOptions) -> Result<FlyReport, String> {
+pub fn fly(
+    cfg: &SimConfig,
+    items: Vec<MissionItem>,
+    numbers: Vec<u32>,
+    mut opts: FlyOptions,
+) -> Result<FlyReport, String> {
     let wall_start = Instant::now();
     let mut v = SimVehicle::new(&cfg.airframe, cfg.home, cfg.plant_config(0), cfg.sysid);
     if let Err((seq, e)) = v.autopilot.replace_mission(items.clone()) {
-        let n = numbers.get(usize::from(seq)).copied().unwrap_or(u32::from(seq));
+        let n = numbers
+            .get(usize::from(seq))
+            .copied()
+            .unwrap_or(u32::from(seq));
         return Err(format!("mission item {n}: {e}"));
     }
     let mut clock = SimClock::from_rate_hz(cfg.physics_hz);
@@ -94,6 +106,7 @@ pub fn fly(cfg: &SimConfig, items: Vec<MissionItem>, numbers: Vec<u32>, mut opts
     let mut current_seq: Option<u16> = None;
     let mut mission_done = false;
     let mut next_log_us = 0;
+    let mut targets: Vec<Option<Vec3>> = Vec::new();
 
     loop {
         let now = clock.now_us();
@@ -113,14 +126,27 @@ pub fn fly(cfg: &SimConfig, items: Vec<MissionItem>, numbers: Vec<u32>, mut opts
                 writeln!(
                     log,
                     "{now},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
-                    b.pos_ned_m.x, b.pos_ned_m.y, b.pos_ned_m.z, b.vel_ned_m_s.x, b.vel_ned_m_s.y, b.vel_ned_m_s.z,
-                    q.w, q.i, q.j, q.k
+                    b.pos_ned_m.x,
+                    b.pos_ned_m.y,
+                    b.pos_ned_m.z,
+                    b.vel_ned_m_s.x,
+                    b.vel_ned_m_s.y,
+                    b.vel_ned_m_s.z,
+                    q.w,
+                    q.i,
+                    q.j,
+                    q.k
                 )
                 .map_err(|e| format!("state log: {e}"))?;
             }
         }
         // Track against the leg being flown.
-        if let FlightTask::Line { from_ned_m, to_ned_m, .. } = *v.autopilot.last_task() {
+        if let FlightTask::Line {
+            from_ned_m,
+            to_ned_m,
+            ..
+        } = *v.autopilot.last_task()
+        {
             let est_to_truth = pos; // truth position in the plant frame == autopilot local frame
             let d = distance_to_segment(&est_to_truth, &from_ned_m, &to_ned_m);
             max_xt = max_xt.max(d);
@@ -128,13 +154,14 @@ pub fn fly(cfg: &SimConfig, items: Vec<MissionItem>, numbers: Vec<u32>, mut opts
             n_xt += 1;
             let along = (to_ned_m - from_ned_m).norm();
             if along > 20.0 && (pos - from_ned_m).norm() > 10.0 && (pos - to_ned_m).norm() > 10.0 {
-                let t = ((pos - from_ned_m).dot(&(to_ned_m - from_ned_m)) / (along * along)).clamp(0.0, 1.0);
+                let t = ((pos - from_ned_m).dot(&(to_ned_m - from_ned_m)) / (along * along))
+                    .clamp(0.0, 1.0);
                 let z_plan = from_ned_m.z + t * (to_ned_m.z - from_ned_m.z);
                 max_alt_err = max_alt_err.max((pos.z - z_plan).abs());
             }
         }
         if let Some(seq) = current_seq {
-            if let Some(p) = item_target(&items, seq, &home_frame, &v) {
+            if let Some(p) = targets.get(usize::from(seq)).copied().flatten() {
                 let d = (pos - p).norm();
                 closest = Some(closest.map_or(d, |c: f64| c.min(d)));
             }
@@ -142,8 +169,13 @@ pub fn fly(cfg: &SimConfig, items: Vec<MissionItem>, numbers: Vec<u32>, mut opts
         for ev in v.autopilot.take_events() {
             match ev {
                 Event::MissionItemReached { seq } => {
-                    items_reached.push(numbers.get(usize::from(seq)).copied().unwrap_or(u32::from(seq)));
-                    if item_target(&items, seq, &home_frame, &v).is_some() {
+                    items_reached.push(
+                        numbers
+                            .get(usize::from(seq))
+                            .copied()
+                            .unwrap_or(u32::from(seq)),
+                    );
+                    if targets.get(usize::from(seq)).copied().flatten().is_some() {
                         waypoint_miss_m.push(closest.unwrap_or(f64::NAN));
                     }
                 }
@@ -156,15 +188,25 @@ pub fn fly(cfg: &SimConfig, items: Vec<MissionItem>, numbers: Vec<u32>, mut opts
                 _ => {}
             }
         }
-        v.refresh_status();
-        let crashed = v.autopilot.status().system == crate::autopilot::status::SystemState::Critical;
-        if crashed {
+        if phase == Phase::WaitArmable && now % 20_000 == 0 {
+            v.refresh_status();
+            if v.autopilot.status().armable {
+                // Home is known now: the items' local positions can be fixed.
+                targets = (0..items.len())
+                    .map(|i| item_target(&items, i as u16, &home_frame, &v))
+                    .collect();
+            }
+        }
+        if matches!(
+            v.plant.contact(),
+            crate::world::GroundContact::Crashed { .. }
+        ) {
             failure = Some("vehicle crashed".to_string());
             break;
         }
         match phase {
             Phase::WaitArmable => {
-                if v.autopilot.status().armable {
+                if !targets.is_empty() || (items.is_empty() && v.autopilot.status().armable) {
                     match v.autopilot.command(Command::Arm { force: false }) {
                         CommandResult::Accepted => {}
                         r => {
@@ -172,7 +214,10 @@ pub fn fly(cfg: &SimConfig, items: Vec<MissionItem>, numbers: Vec<u32>, mut opts
                             break;
                         }
                     }
-                    match v.autopilot.command(Command::MissionStart { first_item: None }) {
+                    match v
+                        .autopilot
+                        .command(Command::MissionStart { first_item: None })
+                    {
                         CommandResult::Accepted => phase = Phase::Mission,
                         r => {
                             failure = Some(format!("mission start refused: {r:?}"));
@@ -182,12 +227,15 @@ pub fn fly(cfg: &SimConfig, items: Vec<MissionItem>, numbers: Vec<u32>, mut opts
                 }
             }
             Phase::Mission => {
-                if mission_done || v.autopilot.navigator().mission_state() == MissionState::Complete {
+                if mission_done || v.autopilot.navigator().mission_state() == MissionState::Complete
+                {
                     mission_done = true;
                     if v.autopilot.landed() == LandedState::OnGround {
                         phase = Phase::Landed;
-                    } else if !matches!(v.autopilot.mode(), FlightMode::ReturnToLaunch | FlightMode::Land)
-                        && !matches!(v.autopilot.last_task(), FlightTask::Land { .. })
+                    } else if !matches!(
+                        v.autopilot.mode(),
+                        FlightMode::ReturnToLaunch | FlightMode::Land
+                    ) && !matches!(v.autopilot.last_task(), FlightTask::Land { .. })
                     {
                         // Mission ended in the air: come home and land.
                         let _ = v.autopilot.command(Command::ReturnToLaunch);
@@ -207,7 +255,10 @@ pub fn fly(cfg: &SimConfig, items: Vec<MissionItem>, numbers: Vec<u32>, mut opts
             }
         }
         if now >= timeout_us {
-            failure = Some(format!("timeout after {:.0} s of simulated time in phase {phase:?}", opts.timeout_s));
+            failure = Some(format!(
+                "timeout after {:.0} s of simulated time in phase {phase:?}",
+                opts.timeout_s
+            ));
             break;
         }
     }
@@ -225,10 +276,18 @@ pub fn fly(cfg: &SimConfig, items: Vec<MissionItem>, numbers: Vec<u32>, mut opts
         crashed,
         sim_time_s,
         wall_time_s,
-        realtime_factor: if wall_time_s > 0.0 { sim_time_s / wall_time_s } else { f64::INFINITY },
+        realtime_factor: if wall_time_s > 0.0 {
+            sim_time_s / wall_time_s
+        } else {
+            f64::INFINITY
+        },
         distance_m,
         max_cross_track_m: max_xt,
-        rms_cross_track_m: if n_xt > 0 { (sum_xt2 / n_xt as f64).sqrt() } else { 0.0 },
+        rms_cross_track_m: if n_xt > 0 {
+            (sum_xt2 / n_xt as f64).sqrt()
+        } else {
+            0.0
+        },
         max_alt_error_m: max_alt_err,
         items_reached,
         waypoint_miss_m,
@@ -248,7 +307,12 @@ enum Phase {
 }
 
 /// Local NED target of a positional mission item, if it has one.
-fn item_target(items: &[MissionItem], seq: u16, frame: &crate::geo::LocalFrame, v: &SimVehicle) -> Option<Vec3> {
+fn item_target(
+    items: &[MissionItem],
+    seq: u16,
+    frame: &crate::geo::LocalFrame,
+    v: &SimVehicle,
+) -> Option<Vec3> {
     use crate::autopilot::mission::MissionFrame;
     let it = items.get(usize::from(seq))?;
     if !matches!(it.command, 16 | 17 | 19) {
@@ -264,5 +328,9 @@ fn item_target(items: &[MissionItem], seq: u16, frame: &crate::geo::LocalFrame, 
         MissionFrame::GlobalRelativeAlt => home.alt_amsl_m + it.alt_m?,
         MissionFrame::Mission => return None,
     };
-    Some(frame.to_ned(&crate::autopilot::command::GeoPoint { lat_deg: lat, lon_deg: lon, alt_amsl_m: alt }))
+    Some(frame.to_ned(&crate::autopilot::command::GeoPoint {
+        lat_deg: lat,
+        lon_deg: lon,
+        alt_amsl_m: alt,
+    }))
 }

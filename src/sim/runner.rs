@@ -45,13 +45,22 @@ pub fn links_of(specs: &[LinkSpec], defaults: bool, i: u32) -> Vec<LinkSpec> {
 pub fn build_vehicles(cfg: &SimConfig) -> Vec<SimVehicle> {
     (0..cfg.vehicles)
         .map(|i| {
-            SimVehicle::new(&cfg.airframe, cfg.home_of(i), cfg.plant_config(i), cfg.sysid.wrapping_add(i as u8))
+            SimVehicle::new(
+                &cfg.airframe,
+                cfg.home_of(i),
+                cfg.plant_config(i),
+                cfg.sysid.wrapping_add(i as u8),
+            )
         })
         .collect()
 }
 
 /// Serve MAVLink until `shutdown` is set. Returns an error message if a link cannot open.
-pub fn run(cfg: &SimConfig, mut vehicles: Vec<SimVehicle>, shutdown: Arc<AtomicBool>) -> Result<(), String> {
+pub fn run(
+    cfg: &SimConfig,
+    mut vehicles: Vec<SimVehicle>,
+    shutdown: Arc<AtomicBool>,
+) -> Result<(), String> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(1)
         .thread_name("quadsitl-io")
@@ -59,10 +68,22 @@ pub fn run(cfg: &SimConfig, mut vehicles: Vec<SimVehicle>, shutdown: Arc<AtomicB
         .build()
         .map_err(|e| format!("cannot start the I/O runtime: {e}"))?;
     let defaults = cfg.links.is_empty();
-    let specs = if defaults { default_links() } else { cfg.links.clone() };
+    let specs = if defaults {
+        default_links()
+    } else {
+        cfg.links.clone()
+    };
     for (i, v) in vehicles.iter_mut().enumerate() {
-        let lc = LinkConfig { sysid: v.sysid, links: links_of(&specs, defaults, i as u32) };
-        let link = VehicleLink::open(&lc, rt.handle()).map_err(|e| format!("vehicle {} (sysid {}): cannot open links {:?}: {e}", i, v.sysid, lc.links))?;
+        let lc = LinkConfig {
+            sysid: v.sysid,
+            links: links_of(&specs, defaults, i as u32),
+        };
+        let link = VehicleLink::open(&lc, rt.handle()).map_err(|e| {
+            format!(
+                "vehicle {} (sysid {}): cannot open links {:?}: {e}",
+                i, v.sysid, lc.links
+            )
+        })?;
         v.link = Some(link);
     }
     {
@@ -77,9 +98,17 @@ pub fn run(cfg: &SimConfig, mut vehicles: Vec<SimVehicle>, shutdown: Arc<AtomicB
         vehicles.len(),
         cfg.sysid,
         specs,
-        if cfg.speedup > 0.0 { cfg.speedup.to_string() } else { "max".into() }
+        if cfg.speedup > 0.0 {
+            cfg.speedup.to_string()
+        } else {
+            "max".into()
+        }
     );
-    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(vehicles.len()).max(1);
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .min(vehicles.len())
+        .max(1);
     let chunk = vehicles.len().div_ceil(threads);
     std::thread::scope(|scope| {
         for (t, part) in vehicles.chunks_mut(chunk).enumerate() {

@@ -6,7 +6,8 @@ use crate::autopilot::command::GeoPoint;
 use crate::autopilot::status::BatteryReport;
 use crate::autopilot::vehicle::Autopilot;
 use crate::link::VehicleLink;
-use crate::world::{Airframe, GroundContact, Plant, PlantConfig, SensorConfig, Sensors};
+use crate::world::sensors::{SensorConfig, Sensors};
+use crate::world::{Airframe, GroundContact, Plant, PlantConfig};
 use crate::Vec3;
 
 /// How often the telemetry snapshot is rebuilt for the link [µs of sim time].

@@ -348,6 +348,12 @@ impl Navigator {
         self.current as u16
     }
 
+    /// Override the cruise speed [m/s] (DO_CHANGE_SPEED as a command); `None` = back to
+    /// `MPC_XY_CRUISE`. Applies to the leg being flown from the next update on.
+    pub fn set_cruise_speed(&mut self, speed_m_s: Option<f64>) {
+        self.cruise_override_m_s = speed_m_s;
+    }
+
     /// Mission progress.
     pub fn mission_state(&self) -> MissionState {
         self.state
