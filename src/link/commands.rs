@@ -1,6 +1,8 @@
 //! COMMAND_LONG / COMMAND_INT → the autopilot's [`Command`] (or a link-level action),
 //! with MAVLink's NaN-means-unset rule applied once here, and the retransmission cache.
 
+use std::time::{Duration, Instant};
+
 use crate::autopilot::command::{Command, CommandResult, GeoPoint};
 use crate::autopilot::status::VehicleStatus;
 use mavlink::dialects::common::MavResult;
@@ -290,19 +292,25 @@ pub fn map_result(r: &CommandResult) -> (MavResult, Option<&str>) {
 }
 
 /// Last answer per (sender, command id), to re-acknowledge retransmissions
-/// (confirmation > 0 with identical params) without acting twice.
+/// (confirmation > 0 with identical params, within [`RETRANSMIT_WINDOW`] of the first)
+/// without acting twice.
 #[derive(Default)]
 pub struct AckCache {
     entries: Vec<CacheEntry>,
 }
 
 struct CacheEntry {
+    at: Instant,
     sysid: u8,
     compid: u8,
     id: u16,
     key: [u32; 10],
     result: MavResult,
 }
+
+/// A repeat later than this after the first is a new command. Wall time: client retries
+/// are paced in wall time (MAVSDK: 0.5 s, 3 times) whatever the speedup.
+pub const RETRANSMIT_WINDOW: Duration = Duration::from_secs(5);
 
 /// At most this many cached answers (oldest dropped).
 const CACHE_LEN: usize = 16;
@@ -322,7 +330,13 @@ fn key(c: &CmdIn) -> [u32; 10] {
 
 impl AckCache {
     /// The cached result if `c` is a retransmission of the last command `id` from this sender.
-    pub fn retransmission(&self, sysid: u8, compid: u8, c: &CmdIn) -> Option<MavResult> {
+    pub fn retransmission(
+        &self,
+        sysid: u8,
+        compid: u8,
+        c: &CmdIn,
+        at: Instant,
+    ) -> Option<MavResult> {
         if c.confirmation == 0 {
             return None;
         }
@@ -330,18 +344,19 @@ impl AckCache {
         self.entries
             .iter()
             .find(|e| e.sysid == sysid && e.compid == compid && e.id == c.id)
-            .filter(|e| e.key == k)
+            .filter(|e| e.key == k && at.saturating_duration_since(e.at) <= RETRANSMIT_WINDOW)
             .map(|e| e.result)
     }
 
     /// Remember the answer to `c`.
-    pub fn store(&mut self, sysid: u8, compid: u8, c: &CmdIn, result: MavResult) {
+    pub fn store(&mut self, sysid: u8, compid: u8, c: &CmdIn, result: MavResult, at: Instant) {
         self.entries
             .retain(|e| !(e.sysid == sysid && e.compid == compid && e.id == c.id));
         if self.entries.len() >= CACHE_LEN {
             self.entries.remove(0);
         }
         self.entries.push(CacheEntry {
+            at,
             sysid,
             compid,
             id: c.id,
@@ -431,18 +446,24 @@ mod tests {
     }
 
     #[test]
-    fn retransmission_needs_confirmation_and_same_params() {
+    fn retransmission_needs_confirmation_same_params_and_a_short_gap() {
         let mut cache = AckCache::default();
+        let t0 = Instant::now();
         let mut c = long(id::COMPONENT_ARM_DISARM, [1.0, 0.0, N, N, N, N, N]);
-        cache.store(255, 190, &c, MavResult::MAV_RESULT_ACCEPTED);
-        assert_eq!(cache.retransmission(255, 190, &c), None);
+        cache.store(255, 190, &c, MavResult::MAV_RESULT_ACCEPTED, t0);
+        assert_eq!(cache.retransmission(255, 190, &c, t0), None);
         c.confirmation = 1;
+        let ok = Some(MavResult::MAV_RESULT_ACCEPTED);
         assert_eq!(
-            cache.retransmission(255, 190, &c),
-            Some(MavResult::MAV_RESULT_ACCEPTED)
+            cache.retransmission(255, 190, &c, t0 + Duration::from_millis(500)),
+            ok
         );
-        assert_eq!(cache.retransmission(245, 190, &c), None);
+        assert_eq!(
+            cache.retransmission(255, 190, &c, t0 + Duration::from_secs(6)),
+            None
+        );
+        assert_eq!(cache.retransmission(245, 190, &c, t0), None);
         c.p[0] = 0.0;
-        assert_eq!(cache.retransmission(255, 190, &c), None);
+        assert_eq!(cache.retransmission(255, 190, &c, t0), None);
     }
 }

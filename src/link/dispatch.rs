@@ -60,6 +60,7 @@ impl VehicleLink {
             sysid: raw.sysid,
             compid: raw.compid,
         };
+        self.rx_at = at;
         self.dispatch(from, msg, now_us, v);
     }
 

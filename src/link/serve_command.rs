@@ -21,7 +21,10 @@ impl VehicleLink {
         now_us: u64,
         v: &mut impl VehicleApi,
     ) {
-        if let Some(result) = self.acks.retransmission(from.sysid, from.compid, c) {
+        if let Some(result) = self
+            .acks
+            .retransmission(from.sysid, from.compid, c, self.rx_at)
+        {
             self.ack(&from, cmd, result);
             return;
         }
@@ -97,7 +100,8 @@ impl VehicleLink {
                     }
                 }
             };
-        self.acks.store(from.sysid, from.compid, c, result);
+        self.acks
+            .store(from.sysid, from.compid, c, result, self.rx_at);
         self.ack(&from, cmd, result);
         if let Some(t) = text {
             self.net.send_to(&from, &telemetry::statustext(4, &t));

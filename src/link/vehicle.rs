@@ -32,6 +32,8 @@ pub struct VehicleLink {
     pub(super) last_mission_current: Option<(u16, u16, u8)>,
     pub(super) last_expire_us: u64,
     pub(super) warned_setpoint: bool,
+    /// Wall-clock arrival time of the datagram being handled (retransmission window).
+    pub(super) rx_at: Instant,
 }
 
 impl VehicleLink {
@@ -55,6 +57,7 @@ impl VehicleLink {
             last_mission_current: None,
             last_expire_us: 0,
             warned_setpoint: false,
+            rx_at: Instant::now(),
         })
     }
 
