@@ -75,6 +75,22 @@ impl Default for StreamTable {
 }
 
 impl StreamTable {
+    /// Default rates with each stream's first send staggered within its interval by a
+    /// fixed phase derived from `seed` (the system id and link): many vehicles, and the
+    /// streams of one vehicle, do not all fire in the same tick. Deterministic.
+    pub fn staggered(seed: u32) -> Self {
+        let mut t = Self::default();
+        for i in 0..STREAMS.len() {
+            if let Some(iv) = t.interval_us[i] {
+                // Knuth multiplicative hash of (seed, stream) → fraction of the interval.
+                let h = (seed.wrapping_mul(2_654_435_761) ^ (i as u32).wrapping_mul(40_503))
+                    .wrapping_mul(2_654_435_761);
+                t.next_us[i] = u64::from(h >> 22) * iv / 1024;
+            }
+        }
+        t
+    }
+
     /// Apply SET_MESSAGE_INTERVAL semantics to stream `i`: `interval_us` 0 = default,
     /// −1 = stop, > 0 = that interval. The next message goes out at once.
     pub fn set_interval(&mut self, i: usize, interval_us: f64, now_us: u64) -> bool {
@@ -139,6 +155,36 @@ mod tests {
         }
         assert_eq!(n_hb, 10);
         assert_eq!(n_att, 100);
+    }
+
+    #[test]
+    fn staggered_phases_keep_rates_and_spread_first_sends() {
+        let mut t = StreamTable::staggered(7);
+        let mut first = Vec::new();
+        let mut n = [0usize; STREAMS.len()];
+        for k in 1..=2500u64 {
+            let now = k * 4_000;
+            for (i, c) in n.iter_mut().enumerate() {
+                if t.take_due(i, now) {
+                    if *c == 0 {
+                        first.push(now);
+                    }
+                    *c += 1;
+                }
+            }
+        }
+        assert_eq!(n[0], 10, "heartbeat still 1 Hz over 10 s");
+        assert_eq!(n[stream_of(30).unwrap()], 100);
+        first.sort_unstable();
+        first.dedup();
+        assert!(
+            first.len() >= 12,
+            "first sends spread over {} ticks",
+            first.len()
+        );
+        // Another vehicle gets other phases.
+        let o = StreamTable::staggered(8);
+        assert_ne!(o.next_us, StreamTable::staggered(7).next_us);
     }
 
     #[test]

@@ -1,12 +1,13 @@
 //! UDP transport: one socket per `--link`, a tokio receive task per socket that queues
 //! datagrams, and non-blocking sends from the simulation thread.
 //!
-//! Each socket is opened as a `std::net::UdpSocket`, cloned, and one clone is handed to
-//! tokio for receiving; the other stays with the link for `send_to` in non-blocking mode
-//! (a full socket buffer drops the datagram and counts it, it never blocks the sim).
+//! Each socket is a non-blocking `std::net::UdpSocket` shared (`Arc`) between the link,
+//! which calls `send_to` on it from the simulation thread (a full socket buffer drops
+//! the datagram and counts it, it never blocks the sim), and a tokio task that waits for
+//! it to become readable and queues what arrives.
 
 use std::net::{SocketAddr, UdpSocket};
-use std::sync::mpsc;
+use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::MavMessage;
@@ -19,6 +20,77 @@ use super::LinkSpec;
 const PEER_TIMEOUT: Duration = Duration::from_secs(10);
 /// At most this many peers per socket; the longest-silent one is replaced.
 const MAX_PEERS: usize = 8;
+
+/// Start the task that receives datagrams on `socket` and queues them for `poll`.
+///
+/// On Unix the task waits on the socket's own descriptor (`AsyncFd`), so one file
+/// descriptor per link serves both directions (1000 vehicles × 2 links = 2000 fds).
+#[cfg(unix)]
+fn spawn_receiver(
+    rt: &tokio::runtime::Handle,
+    chan: usize,
+    socket: Arc<UdpSocket>,
+    tx: mpsc::Sender<Datagram>,
+) -> std::io::Result<tokio::task::JoinHandle<()>> {
+    let fd = tokio::io::unix::AsyncFd::with_interest(socket, tokio::io::Interest::READABLE)?;
+    Ok(rt.spawn(async move {
+        let mut buf = vec![0u8; 2048];
+        loop {
+            let Ok(mut guard) = fd.readable().await else {
+                return;
+            };
+            loop {
+                match guard.try_io(|s| s.get_ref().recv_from(&mut buf)) {
+                    Ok(Ok((n, from))) => {
+                        let d = Datagram {
+                            chan,
+                            from,
+                            at: Instant::now(),
+                            bytes: buf[..n].to_vec(),
+                        };
+                        if tx.send(d).is_err() {
+                            return; // the link is gone
+                        }
+                    }
+                    // ICMP errors and the like: keep listening.
+                    Ok(Err(_)) => {}
+                    // Drained: wait for readiness again.
+                    Err(_would_block) => break,
+                }
+            }
+        }
+    }))
+}
+
+/// Elsewhere: a cloned descriptor handed to tokio for receiving.
+#[cfg(not(unix))]
+fn spawn_receiver(
+    rt: &tokio::runtime::Handle,
+    chan: usize,
+    socket: Arc<UdpSocket>,
+    tx: mpsc::Sender<Datagram>,
+) -> std::io::Result<tokio::task::JoinHandle<()>> {
+    let recv = tokio::net::UdpSocket::from_std(socket.try_clone()?)?;
+    Ok(rt.spawn(async move {
+        let mut buf = vec![0u8; 2048];
+        loop {
+            match recv.recv_from(&mut buf).await {
+                Ok((n, from)) => {
+                    let d = Datagram {
+                        chan,
+                        from,
+                        at: Instant::now(),
+                        bytes: buf[..n].to_vec(),
+                    };
+                    if tx.send(d).is_err() {
+                        return;
+                    }
+                }
+                Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
+            }
+        }
+    }))
+}
 
 /// One datagram received on socket `chan`.
 pub struct Datagram {
@@ -45,7 +117,8 @@ struct Peer {
 
 /// One socket and the peers it sends telemetry to.
 pub struct Channel {
-    socket: UdpSocket,
+    /// Shared with the receive task; sends go straight through it (non-blocking).
+    socket: Arc<UdpSocket>,
     /// `udpout`: the fixed destination, always sent to.
     fixed: Option<SocketAddr>,
     /// Peers that have spoken (udpin; for udpout also any other replying address).
@@ -113,28 +186,8 @@ impl Transport {
                 LinkSpec::UdpIn(addr) => (UdpSocket::bind(addr)?, None),
             };
             socket.set_nonblocking(true)?;
-            let recv = tokio::net::UdpSocket::from_std(socket.try_clone()?)?;
-            let tx = tx.clone();
-            tasks.push(rt.spawn(async move {
-                let mut buf = vec![0u8; 2048];
-                loop {
-                    match recv.recv_from(&mut buf).await {
-                        Ok((n, from)) => {
-                            let d = Datagram {
-                                chan,
-                                from,
-                                at: Instant::now(),
-                                bytes: buf[..n].to_vec(),
-                            };
-                            if tx.send(d).is_err() {
-                                return; // the link is gone
-                            }
-                        }
-                        // ICMP errors and the like: keep listening.
-                        Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
-                    }
-                }
-            }));
+            let socket = Arc::new(socket);
+            tasks.push(spawn_receiver(rt, chan, Arc::clone(&socket), tx.clone())?);
             channels.push(Channel {
                 socket,
                 fixed,

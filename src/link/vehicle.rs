@@ -40,7 +40,9 @@ impl VehicleLink {
     /// Open every link (binding its socket) and start the receive tasks on `rt`.
     pub fn open(cfg: &LinkConfig, rt: &tokio::runtime::Handle) -> std::io::Result<VehicleLink> {
         let net = Transport::open(cfg.sysid, &cfg.links, rt)?;
-        let streams = vec![StreamTable::default(); cfg.links.len()];
+        let streams = (0..cfg.links.len())
+            .map(|chan| StreamTable::staggered(u32::from(cfg.sysid) << 8 | chan as u32))
+            .collect();
         Ok(VehicleLink {
             net,
             streams,
