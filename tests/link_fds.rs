@@ -4,7 +4,6 @@
 #![cfg(target_os = "linux")]
 
 #[path = "link_fake.rs"]
-#[allow(dead_code, deprecated)]
 mod fake;
 
 use fake::*;
@@ -62,6 +61,7 @@ fn two_hundred_vehicles_use_one_descriptor_per_link() {
         200,
         "every vehicle's heartbeat reached the shared GCS port"
     );
+    assert_eq!(n_hb, 200, "exactly one heartbeat each in one simulated second");
     drop(links);
     // Aborted receive tasks release their descriptors on the runtime thread.
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
