@@ -61,7 +61,10 @@ fn two_hundred_vehicles_use_one_descriptor_per_link() {
         200,
         "every vehicle's heartbeat reached the shared GCS port"
     );
-    assert!(n_hb <= 400, "at most two heartbeats each in [0, 1] s: {n_hb}");
+    assert!(
+        n_hb <= 400,
+        "at most two heartbeats each in [0, 1] s: {n_hb}"
+    );
     drop(links);
     // Aborted receive tasks release their descriptors on the runtime thread.
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);

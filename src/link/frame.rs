@@ -213,6 +213,24 @@ mod tests {
     }
 
     #[test]
+    fn signed_v2_frames_are_accepted_without_verification() {
+        let raw = encode(4, 0, &hb());
+        let mut b = raw.raw_bytes().to_vec();
+        b[2] |= IFLAG_SIGNED;
+        let n = b.len();
+        let crc = calculate_crc(&b[1..n - 2], HEARTBEAT_DATA::EXTRA_CRC);
+        b[n - 2..].copy_from_slice(&crc.to_le_bytes());
+        b.extend_from_slice(&[0xAA; 13]); // link id, timestamp, signature
+        b.extend_from_slice(encode(4, 1, &hb()).raw_bytes());
+        let mut got = 0;
+        for_each_frame(&b, |d| {
+            assert!(matches!(d, Decoded::Msg(ref f, _) if f.sysid == 4));
+            got += 1;
+        });
+        assert_eq!(got, 2);
+    }
+
+    #[test]
     fn corrupted_crc_is_bad() {
         let raw = encode(1, 0, &hb());
         let mut b = raw.raw_bytes().to_vec();

@@ -43,6 +43,13 @@ impl VehicleLink {
         let streams = (0..cfg.links.len())
             .map(|chan| StreamTable::staggered(u32::from(cfg.sysid) << 8 | chan as u32))
             .collect();
+        for (spec, local) in cfg
+            .links
+            .iter()
+            .zip((0..cfg.links.len()).filter_map(|i| net.local_addr(i)))
+        {
+            tracing::info!(sysid = cfg.sysid, ?spec, %local, "MAVLink link open");
+        }
         Ok(VehicleLink {
             net,
             streams,
