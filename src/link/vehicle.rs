@@ -32,13 +32,24 @@ pub struct VehicleLink {
     pub(super) last_mission_current: Option<(u16, u16, u8)>,
     pub(super) last_expire_us: u64,
     pub(super) warned_setpoint: bool,
+    /// Wall-clock arrival time of the datagram being handled (retransmission window).
+    pub(super) rx_at: Instant,
 }
 
 impl VehicleLink {
     /// Open every link (binding its socket) and start the receive tasks on `rt`.
     pub fn open(cfg: &LinkConfig, rt: &tokio::runtime::Handle) -> std::io::Result<VehicleLink> {
         let net = Transport::open(cfg.sysid, &cfg.links, rt)?;
-        let streams = vec![StreamTable::default(); cfg.links.len()];
+        let streams = (0..cfg.links.len())
+            .map(|chan| StreamTable::staggered(u32::from(cfg.sysid) << 8 | chan as u32))
+            .collect();
+        for (spec, local) in cfg
+            .links
+            .iter()
+            .zip((0..cfg.links.len()).filter_map(|i| net.local_addr(i)))
+        {
+            tracing::info!(sysid = cfg.sysid, ?spec, %local, "MAVLink link open");
+        }
         Ok(VehicleLink {
             net,
             streams,
@@ -55,6 +66,7 @@ impl VehicleLink {
             last_mission_current: None,
             last_expire_us: 0,
             warned_setpoint: false,
+            rx_at: Instant::now(),
         })
     }
 
