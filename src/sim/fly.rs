@@ -12,7 +12,7 @@ use serde::Serialize;
 use crate::autopilot::api::VehicleApi;
 use crate::autopilot::command::{Command, CommandResult};
 use crate::autopilot::control::FlightTask;
-use crate::autopilot::mission::MissionItem;
+use crate::autopilot::mission::{MissionFrame, MissionItem};
 use crate::autopilot::status::{Event, FlightMode, LandedState, MissionState};
 use crate::sim::clock::{Pacer, SimClock};
 use crate::sim::config::SimConfig;
@@ -34,8 +34,8 @@ pub struct FlyReport {
     pub max_cross_track_m: f64,
     /// [m] RMS of that distance.
     pub rms_cross_track_m: f64,
-    /// [m] largest vertical deviation from the leg while cruising (more than 10 m from
-    /// either end of a leg).
+    /// [m] largest deviation of the altitude AMSL from the plan's (linear between the
+    /// items' altitudes) while cruising, more than 10 m from either end of a leg.
     pub max_alt_error_m: f64,
     /// Items reached, numbered as the file numbers them, in order, repeats included.
     pub items_reached: Vec<u32>,
@@ -107,6 +107,11 @@ pub fn fly(
     let mut mission_done = false;
     let mut next_log_us = 0;
     let mut targets: Vec<Option<Vec3>> = Vec::new();
+    // Planned polyline bookkeeping: the target of the item being flown to, of the last
+    // positional item reached, and the leg between the two before.
+    let mut current_target: Option<Vec3> = None;
+    let mut last_target: Option<Vec3> = None;
+    let mut prev_leg: Option<(Vec3, Vec3)> = None;
 
     loop {
         let now = clock.now_us();
@@ -140,24 +145,31 @@ pub fn fly(
                 .map_err(|e| format!("state log: {e}"))?;
             }
         }
-        // Track against the leg being flown.
-        if let FlightTask::Line {
-            from_ned_m,
-            to_ned_m,
-            ..
-        } = *v.autopilot.last_task()
-        {
-            let est_to_truth = pos; // truth position in the plant frame == autopilot local frame
-            let d = distance_to_segment(&est_to_truth, &from_ned_m, &to_ned_m);
-            max_xt = max_xt.max(d);
-            sum_xt2 += d * d;
-            n_xt += 1;
-            let along = (to_ned_m - from_ned_m).norm();
-            if along > 20.0 && (pos - from_ned_m).norm() > 10.0 && (pos - to_ned_m).norm() > 10.0 {
-                let t = ((pos - from_ned_m).dot(&(to_ned_m - from_ned_m)) / (along * along))
-                    .clamp(0.0, 1.0);
-                let z_plan = from_ned_m.z + t * (to_ned_m.z - from_ned_m.z);
-                max_alt_err = max_alt_err.max((pos.z - z_plan).abs());
+        // Distance to the planned polyline (the mission's positional items in the order
+        // they are flown): the leg into the current item, or the one just completed (the
+        // turn onto a new leg begins inside the previous item's acceptance radius).
+        let on_line = matches!(v.autopilot.last_task(), FlightTask::Line { .. });
+        if let (Some(to), true) = (current_target, on_line) {
+            let d = [prev_leg, last_target.map(|from| (from, to))]
+                .iter()
+                .flatten()
+                .map(|(a, b)| distance_to_segment(&pos, a, b))
+                .fold(f64::INFINITY, f64::min);
+            if d.is_finite() {
+                max_xt = max_xt.max(d);
+                sum_xt2 += d * d;
+                n_xt += 1;
+                // Altitude AMSL against the plan's, while cruising (10 m clear of either end),
+                // every 20 ms.
+                if let (Some(from), true) = (last_target, now % 20_000 == 0) {
+                    let along = (to - from).norm();
+                    if along > 20.0 && (pos - from).norm() > 10.0 && (pos - to).norm() > 10.0 {
+                        let t = ((pos - from).dot(&(to - from)) / (along * along)).clamp(0.0, 1.0);
+                        let (a0, a1) = (home_frame.to_geo(&from).alt_amsl_m, home_frame.to_geo(&to).alt_amsl_m);
+                        let alt = home_frame.to_geo(&pos).alt_amsl_m;
+                        max_alt_err = max_alt_err.max((alt - (a0 + t * (a1 - a0))).abs());
+                    }
+                }
             }
         }
         if let Some(seq) = current_seq {
@@ -169,19 +181,31 @@ pub fn fly(
         for ev in v.autopilot.take_events() {
             match ev {
                 Event::MissionItemReached { seq } => {
-                    items_reached.push(
-                        numbers
-                            .get(usize::from(seq))
-                            .copied()
-                            .unwrap_or(u32::from(seq)),
-                    );
-                    if targets.get(usize::from(seq)).copied().flatten().is_some() {
+                    let n = numbers.get(usize::from(seq)).copied();
+                    items_reached.push(n.unwrap_or(u32::from(seq)));
+                    if let Some(t) = targets.get(usize::from(seq)).copied().flatten() {
                         waypoint_miss_m.push(closest.unwrap_or(f64::NAN));
+                        prev_leg = last_target.map(|from| (from, t));
+                        last_target = Some(t);
+                    } else if let Some(it) = items.get(usize::from(seq)).filter(|i| i.command == 22) {
+                        // Take-off: the polyline starts at the take-off altitude above the
+                        // point where the vehicle climbed.
+                        let z = match (it.alt_m, v.autopilot.status().home) {
+                            (Some(a), Some(h)) if it.frame == MissionFrame::Global => {
+                                home_frame.to_ned(&h).z - (a - h.alt_amsl_m)
+                            }
+                            (Some(a), Some(h)) => home_frame.to_ned(&h).z - a,
+                            _ => pos.z,
+                        };
+                        last_target = Some(Vec3::new(pos.x, pos.y, z));
                     }
                 }
                 Event::MissionCurrentChanged { seq } => {
                     current_seq = Some(seq);
                     closest = None;
+                    // Items without a position (RTL, LAND in place, DO items) are not
+                    // part of the polyline.
+                    current_target = targets.get(usize::from(seq)).copied().flatten();
                 }
                 Event::MissionStateChanged(MissionState::Complete) => mission_done = true,
                 Event::Text { text, .. } => tracing::debug!(target: "fly", "{text}"),
@@ -313,7 +337,6 @@ fn item_target(
     frame: &crate::geo::LocalFrame,
     v: &SimVehicle,
 ) -> Option<Vec3> {
-    use crate::autopilot::mission::MissionFrame;
     let it = items.get(usize::from(seq))?;
     if !matches!(it.command, 16 | 17 | 19) {
         return None;
