@@ -79,14 +79,24 @@ pub struct NavConfig {
     pub rtl_descend_alt_m: f64,
     /// [m/s] `MPC_XY_CRUISE` (controller's; 10 when not declared).
     pub cruise_m_s: f64,
-    /// [m/s] `MPC_Z_V_AUTO_UP` (3 when not declared): speed of vertical climb legs.
+    /// [m/s] `MPC_Z_V_AUTO_UP`, else `MPC_Z_VEL_MAX_UP` (3 when neither is declared):
+    /// speed of vertical climb legs.
     pub up_m_s: f64,
-    /// [m/s] `MPC_Z_V_AUTO_DN` (1.5 when not declared): speed of vertical descent legs.
+    /// [m/s] `MPC_Z_V_AUTO_DN`, else `MPC_Z_VEL_MAX_DN` (1.5 when neither is declared):
+    /// speed of vertical descent legs.
     pub down_m_s: f64,
     /// [m/s] `MPC_LAND_SPEED` (0.7 when not declared).
     pub land_m_s: f64,
     /// [m/s²] `MPC_ACC_HOR` (3 when not declared): used for corner speeds and braking.
     pub acc_hor_m_s2: f64,
+}
+
+/// The first declared of `names`, or `default`.
+fn first_of(p: &ParamStore, names: &[&str], default: f64) -> f64 {
+    names
+        .iter()
+        .find_map(|n| p.index_of(n).and_then(|i| p.at(i)).map(|(_, v)| v))
+        .unwrap_or(default)
 }
 
 /// A parameter's value, or `default` when no module declares it.
@@ -107,8 +117,8 @@ impl NavConfig {
             rtl_return_alt_m: or(p, "RTL_RETURN_ALT", 60.0),
             rtl_descend_alt_m: or(p, "RTL_DESCEND_ALT", 30.0),
             cruise_m_s: or(p, "MPC_XY_CRUISE", 10.0).max(0.1),
-            up_m_s: or(p, "MPC_Z_V_AUTO_UP", 3.0).max(0.1),
-            down_m_s: or(p, "MPC_Z_V_AUTO_DN", 1.5).max(0.1),
+            up_m_s: first_of(p, &["MPC_Z_V_AUTO_UP", "MPC_Z_VEL_MAX_UP"], 3.0).max(0.1),
+            down_m_s: first_of(p, &["MPC_Z_V_AUTO_DN", "MPC_Z_VEL_MAX_DN"], 1.5).max(0.1),
             land_m_s: or(p, "MPC_LAND_SPEED", 0.7).max(0.05),
             acc_hor_m_s2: or(p, "MPC_ACC_HOR", 3.0).max(0.1),
         }
