@@ -79,6 +79,13 @@ fn bad_wpl_files_give_file_line_field() {
         "m.waypoints:1: field `header`: expected `QGC WPL 110`, found ``"
     );
     let e = wpl_err(&format!(
+        "QGC WPL 110\n{HOME}1 0 3 70000 0 0 0 0 44.3 20.4 30 1\n"
+    ));
+    assert_eq!(
+        e.to_string(),
+        "m.waypoints:3: field `command`: unsupported command 70000"
+    );
+    let e = wpl_err(&format!(
         "QGC WPL 110\n{HOME}1\t0\t3\t16\t0\t0\t0\t0\t44.3x\t20.4\t30\t1\n"
     ));
     assert_eq!(

@@ -356,9 +356,7 @@ impl Navigator {
     /// Report the land detector's verdict (the commander calls this on every change).
     pub fn set_landed(&mut self, landed: bool) {
         self.on_ground = landed;
-        if landed {
-            self.touchdown_reported = true;
-        }
+        self.touchdown_reported = landed;
     }
 
     /// True once a landing (Land, RTL, a mission's LAND/RTL item) has touched down.

@@ -113,8 +113,19 @@ impl Ctx<'_> {
                 ..self.err(at.clone(), "frame", reason)
             });
         };
+        let Ok(command) = u16::try_from(command) else {
+            let e = self.err(
+                at.clone(),
+                "command",
+                format!("unsupported command {command}"),
+            );
+            return Err(MissionFileError {
+                kind: Some(ItemErrorKind::UnsupportedCommand),
+                ..e
+            });
+        };
         let item = MissionItem {
-            command: u16::try_from(command).unwrap_or(u16::MAX),
+            command,
             frame,
             params: [p[0], p[1], p[2], p[3]],
             lat_deg: p[4],

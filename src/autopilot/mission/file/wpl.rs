@@ -162,7 +162,18 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<MissionFile, MissionFileE
                 ..MissionFileError::new(path, ErrorAt::Line(line), "frame", reason)
             });
         };
-        let command = u16::try_from(command).unwrap_or(u16::MAX);
+        let Ok(command) = u16::try_from(command) else {
+            let e = MissionFileError::new(
+                path,
+                ErrorAt::Line(line),
+                "command",
+                format!("unsupported command {command}"),
+            );
+            return Err(MissionFileError {
+                kind: Some(crate::autopilot::mission::ItemErrorKind::UnsupportedCommand),
+                ..e
+            });
+        };
         let item = MissionItem {
             command,
             frame,
