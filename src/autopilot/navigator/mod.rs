@@ -229,8 +229,9 @@ impl Navigator {
     }
 
     /// Replace the stored mission (already validated). Current item becomes 0, jump counters
-    /// and speed overrides reset; when the mission is being flown, it continues from item 0
-    /// (from where the vehicle is).
+    /// and speed overrides reset. In Mission mode in the air (active, or holding after the
+    /// end) the new mission is flown from item 0, from where the vehicle is; a paused
+    /// mission stays paused; otherwise the state becomes NotStarted.
     pub fn set_mission(&mut self, items: Vec<MissionItem>) {
         self.jumps = JumpCounters::new(items.len());
         self.items = items;
@@ -245,7 +246,12 @@ impl Navigator {
             if flying {
                 self.step = Step::HoldHere;
             }
-        } else if flying && self.state == MissionState::Active {
+        } else if flying
+            && (self.state == MissionState::Active
+                || (self.state == MissionState::Complete && !self.finished_landing))
+        {
+            // Flying the mission (or holding after its end, in the air): fly the new one.
+            self.set_state(MissionState::Active);
             self.step = Step::Start;
         } else if self.state != MissionState::Paused {
             self.set_state(MissionState::NotStarted);

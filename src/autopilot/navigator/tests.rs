@@ -409,6 +409,26 @@ fn new_mission_in_flight_replaces_the_old_from_item_0() {
 }
 
 #[test]
+fn new_mission_after_the_end_in_the_air_is_flown_but_not_after_landing() {
+    let f = frame();
+    let mut r = Run::new(vec![takeoff(10.0), wp(&f, 30.0, 0.0, 10.0)]);
+    r.mode(NavMode::Mission);
+    assert!(r.until(100.0, |r| r.nav.mission_state() == MissionState::Complete));
+    r.nav
+        .set_mission(vec![wp(&f, 30.0, 30.0, 10.0), land_here()]);
+    assert_eq!(r.nav.mission_state(), MissionState::Active);
+    assert!(r.until(100.0, |r| r.nav.finished_landing()));
+    assert!(
+        (r.pm.pos - Vec3::new(30.0, 30.0, 0.0)).norm() < 0.3,
+        "{}",
+        r.pm.pos
+    );
+    r.nav.set_mission(vec![wp(&f, 0.0, 0.0, 10.0)]);
+    assert_eq!(r.nav.mission_state(), MissionState::NotStarted);
+    assert_eq!(r.tick(), FlightTask::Idle);
+}
+
+#[test]
 fn rtl_from_anywhere_climbs_returns_descends_and_lands_at_home() {
     // (start NED, RTL climb expected): low and far, high and far, right above home, on a slant.
     let cases = [

@@ -56,10 +56,13 @@ pub enum ErrorAt {
 /// `FILE:LINE: field `x`: reason`, `FILE: item N: field `x`: reason` or `FILE: field `x`: reason`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MissionFileError {
+    /// The file.
     pub path: PathBuf,
+    /// Where in it.
     pub at: ErrorAt,
     /// The field at fault (`header`, `command`, `latitude`, `param1`, `frame`, ...).
     pub field: String,
+    /// Why, for a human ("latitude 95 outside -90..90").
     pub reason: String,
     /// The item error behind it, when it is one (maps onto MAV_MISSION_RESULT).
     pub kind: Option<ItemErrorKind>,
