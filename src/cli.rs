@@ -212,7 +212,7 @@ fn cmd_mission_check(file: &std::path::Path, write: Option<PathBuf>) -> ExitCode
         None => outln!("home: not given"),
     }
     outln!(
-        "{:>5}  {:<28} {:<18} {:>10} {:>10} {:>12} {:>12} {:>12} {:>8} {:>8}",
+        "{:>5}  {:<27} {:<17} {:>8} {:>8} {:>8} {:>8} {:>13} {:>13} {:>9}",
         "no.",
         "command",
         "frame",
@@ -227,7 +227,7 @@ fn cmd_mission_check(file: &std::path::Path, write: Option<PathBuf>) -> ExitCode
     let show = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x}"));
     for (it, n) in m.items.iter().zip(&m.numbers) {
         outln!(
-            "{:>5}  {:<28} {:<18} {:>10} {:>10} {:>12} {:>12} {:>12} {:>8} {:>8}",
+            "{:>5}  {:<27} {:<17} {:>8} {:>8} {:>8} {:>8} {:>13} {:>13} {:>9}",
             n,
             it.command_name(),
             format!("{:?}", it.frame),
