@@ -182,9 +182,12 @@ fn corners_slow_down_straight_legs_do_not() {
         .collect();
     let mut distinct = ends.clone();
     distinct.dedup();
-    // Into wp1: straight on → cruise 10; into wp2: 90° → √(1.5·2) = 1.73; into wp3: reversal → 0; last → 0.
+    // Into wp1: straight on → cruise (MPC_XY_CRUISE: 10 when the controller does not
+    // declare it); into wp2: 90° → √(1.5·2) = 1.73; into wp3: reversal → 0; last → 0.
+    let cruise = r.nav.config().cruise_m_s;
+    assert!(cruise > 3f64.sqrt());
     assert_eq!(distinct.len(), 4, "{distinct:?}");
-    assert!((distinct[0] - 10.0).abs() < 1e-9);
+    assert!((distinct[0] - cruise).abs() < 1e-9);
     assert!((distinct[1] - 3f64.sqrt()).abs() < 1e-6);
     assert!(distinct[2].abs() < 1e-6 && distinct[3] == 0.0);
     // Mission over without LAND/RTL: holds at the last waypoint.
