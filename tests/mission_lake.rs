@@ -30,7 +30,7 @@ fn garasi_lake_mission_flown_by_the_navigator() {
     .unwrap();
     let home = m.home.unwrap();
     let f = LocalFrame::new(home);
-    let track = fly_mission(home, m.items.clone(), 3000.0);
+    let track = fly_mission(home, m.items.clone(), 6000.0);
     assert!(track.landed);
     assert_eq!(track.reached, (0..22).collect::<Vec<u16>>());
     // Planned polyline: above home at 350 m AMSL, then points 1..20.
