@@ -182,9 +182,12 @@ fn corners_slow_down_straight_legs_do_not() {
         .collect();
     let mut distinct = ends.clone();
     distinct.dedup();
-    // Into wp1: straight on → cruise 10; into wp2: 90° → √(1.5·2) = 1.73; into wp3: reversal → 0; last → 0.
+    // Into wp1: straight on → cruise (MPC_XY_CRUISE: 10 when the controller does not
+    // declare it); into wp2: 90° → √(1.5·2) = 1.73; into wp3: reversal → 0; last → 0.
+    let cruise = r.nav.config().cruise_m_s;
+    assert!(cruise > 3f64.sqrt());
     assert_eq!(distinct.len(), 4, "{distinct:?}");
-    assert!((distinct[0] - 10.0).abs() < 1e-9);
+    assert!((distinct[0] - cruise).abs() < 1e-9);
     assert!((distinct[1] - 3f64.sqrt()).abs() < 1e-6);
     assert!(distinct[2].abs() < 1e-6 && distinct[3] == 0.0);
     // Mission over without LAND/RTL: holds at the last waypoint.
@@ -406,6 +409,26 @@ fn new_mission_in_flight_replaces_the_old_from_item_0() {
         "{}",
         r.pm.pos
     );
+}
+
+#[test]
+fn new_mission_after_the_end_in_the_air_is_flown_but_not_after_landing() {
+    let f = frame();
+    let mut r = Run::new(vec![takeoff(10.0), wp(&f, 30.0, 0.0, 10.0)]);
+    r.mode(NavMode::Mission);
+    assert!(r.until(100.0, |r| r.nav.mission_state() == MissionState::Complete));
+    r.nav
+        .set_mission(vec![wp(&f, 30.0, 30.0, 10.0), land_here()]);
+    assert_eq!(r.nav.mission_state(), MissionState::Active);
+    assert!(r.until(100.0, |r| r.nav.finished_landing()));
+    assert!(
+        (r.pm.pos - Vec3::new(30.0, 30.0, 0.0)).norm() < 0.3,
+        "{}",
+        r.pm.pos
+    );
+    r.nav.set_mission(vec![wp(&f, 0.0, 0.0, 10.0)]);
+    assert_eq!(r.nav.mission_state(), MissionState::NotStarted);
+    assert_eq!(r.tick(), FlightTask::Idle);
 }
 
 #[test]
