@@ -120,6 +120,6 @@ mod tests {
         assert!((s.consumed_mah - 100.0).abs() < 1e-9);
         let expect = c.ocv_v(&s) - 0.02 * 10.0;
         assert!((s.voltage_v - expect).abs() < 1e-12);
-        assert!((c.status(&s).remaining - (1.0 - 100.0 / 4000.0)).abs() < 1e-12);
+        assert!((c.status(&s).remaining - (1.0 - 100.0 / a.battery.capacity_mah)).abs() < 1e-12);
     }
 }

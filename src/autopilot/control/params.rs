@@ -62,7 +62,7 @@ pub const PARAMS: &[ParamDef] = &[
     f("MPC_XY_INT_LIM", 3.0, 0.0, 20.0, "m/s^2", "Horizontal velocity integrator limit"),
     f("MPC_Z_INT_LIM", 4.0, 0.0, 20.0, "m/s^2", "Vertical velocity integrator limit"),
     f("MPC_XY_VEL_MAX", 12.0, 0.0, 30.0, "m/s", "Maximum horizontal velocity"),
-    f("MPC_XY_CRUISE", 5.0, 0.0, 30.0, "m/s", "Default horizontal cruise speed of a mission leg"),
+    f("MPC_XY_CRUISE", 10.0, 0.0, 30.0, "m/s", "Default horizontal cruise speed of a mission leg"),
     f("MPC_VEL_MANUAL", 10.0, 0.0, 30.0, "m/s", "Maximum horizontal velocity from the sticks (position mode)"),
     f("MPC_Z_VEL_MAX_UP", 3.0, 0.1, 10.0, "m/s", "Maximum climb rate"),
     f("MPC_Z_VEL_MAX_DN", 1.5, 0.1, 10.0, "m/s", "Maximum descent rate"),

@@ -7,7 +7,7 @@ pub const PARAMS: &[ParamDef] = &[
     ParamDef {
         name: "NAV_ACC_RAD",
         kind: ParamKind::Float,
-        default: 2.0,
+        default: 1.0,
         min: 0.05,
         max: 200.0,
         unit: "m",

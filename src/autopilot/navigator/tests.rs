@@ -182,13 +182,14 @@ fn corners_slow_down_straight_legs_do_not() {
         .collect();
     let mut distinct = ends.clone();
     distinct.dedup();
-    // Into wp1: straight on → cruise (MPC_XY_CRUISE: 10 when the controller does not
-    // declare it); into wp2: 90° → √(1.5·2) = 1.73; into wp3: reversal → 0; last → 0.
+    // Into wp1: straight on → cruise (MPC_XY_CRUISE); into wp2: 90° → √(1.5·r) with r the
+    // acceptance radius NAV_ACC_RAD (1.22 m/s at 1 m); into wp3: reversal → 0; last → 0.
     let cruise = r.nav.config().cruise_m_s;
-    assert!(cruise > 3f64.sqrt());
+    let corner = (1.5 * r.nav.config().acc_rad_m).sqrt();
+    assert!(cruise > corner);
     assert_eq!(distinct.len(), 4, "{distinct:?}");
     assert!((distinct[0] - cruise).abs() < 1e-9);
-    assert!((distinct[1] - 3f64.sqrt()).abs() < 1e-6);
+    assert!((distinct[1] - corner).abs() < 1e-6, "{distinct:?}");
     assert!(distinct[2].abs() < 1e-6 && distinct[3] == 0.0);
     // Mission over without LAND/RTL: holds at the last waypoint.
     let last = r.tick();
@@ -558,7 +559,7 @@ fn params_are_registered_and_applied() {
         assert!(p.index_of(name).is_some(), "{name}");
     }
     let mut nav = Navigator::new(&p);
-    assert_eq!(nav.config().acc_rad_m, 2.0);
+    assert_eq!(nav.config().acc_rad_m, 1.0);
     p.set("NAV_ACC_RAD", 5.0).unwrap();
     p.set("MIS_DIST_1WP", 100.0).unwrap();
     nav.apply_params(&p);
