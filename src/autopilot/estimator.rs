@@ -41,6 +41,8 @@ pub struct Estimator {
     fixed: bool,
     /// [m] NED z of the barometer's zero (set at the first GPS fix).
     baro_zero_z_m: Option<f64>,
+    /// [µs] time of the previous magnetometer reading.
+    last_mag_us: Option<u64>,
 }
 
 impl Default for Estimator {
@@ -58,6 +60,7 @@ impl Estimator {
             mag_ref_ned: mag_reference_ned(),
             fixed: false,
             baro_zero_z_m: None,
+            last_mag_us: None,
         }
     }
 
@@ -68,12 +71,8 @@ impl Estimator {
 
     /// Fold in one sensor sample and return the new estimate.
     pub fn update(&mut self, s: &SensorSample) -> StateEstimate {
-        let valid = s
-            .gyro_frd_rad_s
-            .iter()
-            .chain(s.accel_frd_m_s2.iter())
-            .chain(s.mag_frd.iter())
-            .all(|v| v.is_finite());
+        // A sum is finite only if every term is.
+        let valid = (s.gyro_frd_rad_s.sum() + s.accel_frd_m_s2.sum() + s.mag_frd.sum()).is_finite();
         if !valid {
             self.est.time_us = s.time_us;
             return self.est;
@@ -89,7 +88,10 @@ impl Estimator {
         let e = &mut self.est;
         // Attitude propagation: body rate integrated on the right.
         let w = s.gyro_frd_rad_s;
-        e.att *= Quat::from_scaled_axis(w * dt);
+        // First order in ω·dt (≤ a few mrad per step), renormalised below.
+        let h = w * (0.5 * dt);
+        let q = e.att.into_inner();
+        e.att = Quat::new_unchecked(q + q * nalgebra::Quaternion::new(0.0, h.x, h.y, h.z));
         e.rate_frd_rad_s = w;
         // Strapdown: a = R·f + g (seed 001 (4-19)).
         let f_ned = e.att * s.accel_frd_m_s2;
@@ -98,15 +100,26 @@ impl Estimator {
         e.vel_ned_m_s += a * dt;
         let k_a = dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * ACCEL_CUTOFF_HZ));
         e.accel_ned_m_s2 += (a - e.accel_ned_m_s2) * k_a;
-        // Heading from the magnetometer: compare horizontal projections.
-        let m_ned = e.att * s.mag_frd;
-        let (mh, rh) = (
-            Vec3::new(m_ned.x, m_ned.y, 0.0),
-            Vec3::new(self.mag_ref_ned.x, self.mag_ref_ned.y, 0.0),
-        );
-        if mh.norm() > 0.1 && rh.norm() > 0.1 {
-            let err = mh.normalize().cross(&rh.normalize()).z;
-            e.att = Quat::from_scaled_axis(Vec3::new(0.0, 0.0, K_MAG * err * dt)) * e.att;
+        // Heading from the magnetometer (50 Hz): compare horizontal projections.
+        if s.mag_fresh {
+            let m_ned = e.att * s.mag_frd;
+            let (mh, rh) = (
+                Vec3::new(m_ned.x, m_ned.y, 0.0),
+                Vec3::new(self.mag_ref_ned.x, self.mag_ref_ned.y, 0.0),
+            );
+            let (nm, nr) = (mh.norm(), rh.norm());
+            if nm > 0.1 && nr > 0.1 {
+                let err = mh.cross(&rh).z / (nm * nr);
+                let dt_mag = s
+                    .time_us
+                    .saturating_sub(self.last_mag_us.unwrap_or(s.time_us))
+                    as f64
+                    * 1e-6;
+                let half = 0.5 * K_MAG * err * dt_mag;
+                let q = e.att.into_inner();
+                e.att = Quat::new_unchecked(nalgebra::Quaternion::new(1.0, 0.0, 0.0, half) * q);
+            }
+            self.last_mag_us = Some(s.time_us);
         }
         if let Some(g) = s.gps.filter(|g| {
             g.fix

@@ -49,7 +49,7 @@ pub struct SensorConfig {
     /// [m] horizontal / vertical accuracy the receiver reports (default 0.3 / 0.5).
     pub gps_eph_m: f64,
     pub gps_epv_m: f64,
-    /// [Hz] barometer rate (default 50).
+    /// [Hz] barometer and magnetometer rate (default 50).
     pub baro_rate_hz: f64,
     /// [m] barometric altitude noise σ (default 0.03).
     pub baro_noise_m: f64,
@@ -110,8 +110,11 @@ pub struct SensorSample {
     pub baro_alt_m: f64,
     /// `baro_alt_m` is a new reading this tick.
     pub baro_fresh: bool,
-    /// Magnetic field direction, body FRD, unit vector.
+    /// Magnetic field direction, body FRD, unit vector (the latest reading, held between
+    /// the 50 Hz samples).
     pub mag_frd: Vec3,
+    /// `mag_frd` is a new reading this tick.
+    pub mag_fresh: bool,
 }
 
 /// The sensor suite of one vehicle.
@@ -124,6 +127,7 @@ pub struct Sensors {
     next_baro_us: u64,
     start_z_m: f64,
     baro_alt_m: f64,
+    mag_frd: Vec3,
     mag_ned: Vec3,
 }
 
@@ -138,6 +142,7 @@ impl Sensors {
             next_baro_us: 0,
             start_z_m: 0.0,
             baro_alt_m: 0.0,
+            mag_frd: Vec3::x(),
             mag_ned: mag_reference_ned(),
         }
     }
@@ -163,9 +168,6 @@ impl Sensors {
         let gyro_frd_rad_s =
             body.rate_frd_rad_s + c.gyro_bias_frd_rad_s + self.n3(c.gyro_noise_rad_s);
         let accel_frd_m_s2 = plant.specific_force_frd_m_s2() + self.n3(c.accel_noise_m_s2);
-        let att: Quat = body.att;
-        let mag = att.inverse() * self.mag_ned + self.n3(c.mag_noise);
-        let mag_frd = mag.try_normalize(1e-9).unwrap_or_else(Vec3::x);
         let gps = if time_us >= self.next_gps_us {
             self.next_gps_us += (1e6 / c.gps_rate_hz.max(0.1)) as u64;
             let fix = (time_us - start) as f64 * 1e-6 >= c.gps_fix_delay_s;
@@ -186,11 +188,17 @@ impl Sensors {
         } else {
             None
         };
+        // Barometer and magnetometer share the 50 Hz slot.
         let baro_fresh = time_us >= self.next_baro_us;
         if baro_fresh {
             self.next_baro_us += (1e6 / c.baro_rate_hz.max(0.1)) as u64;
             self.baro_alt_m = self.start_z_m - body.pos_ned_m.z + self.n() * c.baro_noise_m;
+            let att: Quat = body.att;
+            let mag = att.inverse() * self.mag_ned + self.n3(c.mag_noise);
+            self.mag_frd = mag.try_normalize(1e-9).unwrap_or_else(Vec3::x);
         }
+        let mag_frd = self.mag_frd;
+        let mag_fresh = baro_fresh;
         SensorSample {
             time_us,
             gyro_frd_rad_s,
@@ -199,6 +207,7 @@ impl Sensors {
             baro_alt_m: self.baro_alt_m,
             baro_fresh,
             mag_frd,
+            mag_fresh,
         }
     }
 }

@@ -7,7 +7,7 @@
 //! then collective thrust, then yaw.
 
 use crate::Vec3;
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::Matrix4;
 
 /// One rotor as the mixer needs it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,8 +27,12 @@ pub struct RotorLayout {
 pub struct Mixer {
     /// Rotor thrust [N] per (τx, τy, τz [N·m], collective thrust [N]).
     mix: Matrix4<f64>,
+    /// The same matrix by column (τx, τy, τz, T), each a per-rotor array.
+    cols: [[f64; 4]; 4],
     /// [N] per rotor at full ESC command.
     thrust_max_n: [f64; 4],
+    /// [1/N] reciprocal of `thrust_max_n` (0 for a dead rotor).
+    inv_thrust_max_n: [f64; 4],
 }
 
 /// Result of one allocation.
@@ -64,7 +68,19 @@ impl Mixer {
             thrust_max_n[i] = r.thrust_coeff * max_rotor_speed_rad_s * max_rotor_speed_rad_s;
         }
         let mix = b.pseudo_inverse(1e-12).unwrap_or_else(|_| Matrix4::zeros());
-        Self { mix, thrust_max_n }
+        let mut cols = [[0.0; 4]; 4];
+        for (j, col) in cols.iter_mut().enumerate() {
+            for (i, c) in col.iter_mut().enumerate() {
+                *c = mix[(i, j)];
+            }
+        }
+        let inv_thrust_max_n = thrust_max_n.map(|t| if t > 0.0 { 1.0 / t } else { 0.0 });
+        Self {
+            mix,
+            cols,
+            thrust_max_n,
+            inv_thrust_max_n,
+        }
     }
 
     /// [N] total thrust at full command.
@@ -79,59 +95,68 @@ impl Mixer {
 
     /// Allocate `torque_frd_nm` and `thrust_n` (collective, upward along −z).
     pub fn mix(&self, torque_frd_nm: &Vec3, thrust_n: f64) -> MixerOutput {
-        let col = |j: usize| {
-            Vector4::new(
-                self.mix[(0, j)],
-                self.mix[(1, j)],
-                self.mix[(2, j)],
-                self.mix[(3, j)],
-            )
-        };
-        let rp = col(0) * torque_frd_nm.x + col(1) * torque_frd_nm.y;
-        let yaw = col(2) * torque_frd_nm.z;
-        let thr = col(3);
-        let tmax = Vector4::from(self.thrust_max_n);
-        let (mut out, mut saturated_rp, mut thrust_changed) = (rp + thr * thrust_n, false, false);
+        let m = &self.cols;
+        let tmax = &self.thrust_max_n;
+        let (tx, ty, tz) = (torque_frd_nm.x, torque_frd_nm.y, torque_frd_nm.z);
+        let mut rp = [0.0; 4];
+        let mut out = [0.0; 4];
+        for i in 0..4 {
+            rp[i] = m[0][i] * tx + m[1][i] * ty;
+            out[i] = rp[i] + m[3][i] * thrust_n;
+        }
+        let (mut saturated_rp, mut thrust_changed) = (false, false);
         // 1. roll/pitch: if the spread does not fit, scale it down around the middle.
         let spread = max4(&rp) - min4(&rp);
-        let room = min4(&tmax);
+        let room = min4(tmax);
         if spread > room {
             saturated_rp = true;
-            out = rp * (room / spread) + thr * thrust_n;
+            let k = room / spread;
+            for i in 0..4 {
+                out[i] = rp[i] * k + m[3][i] * thrust_n;
+            }
         }
         // 2. move collective thrust so that every rotor is within [0, max].
-        let shift = fit_shift(&out, &thr, &tmax);
+        let inside = (0..4).all(|i| out[i] >= 0.0 && out[i] <= tmax[i]);
+        let shift = if inside {
+            0.0
+        } else {
+            fit_shift(&out, &m[3], tmax)
+        };
         if shift != 0.0 {
-            out += thr * shift;
+            for i in 0..4 {
+                out[i] += m[3][i] * shift;
+            }
             thrust_changed = true;
         }
         // 3. yaw with what is left: largest k ≤ 1 keeping every rotor within limits.
         let mut k: f64 = 1.0;
-        for i in 0..4 {
-            let y = yaw[i];
-            if y > 0.0 {
-                k = k.min((tmax[i] - out[i]).max(0.0) / y);
-            } else if y < 0.0 {
-                k = k.min((out[i]).max(0.0) / -y);
+        let yaw_fits = (0..4).all(|i| {
+            let o = out[i] + m[2][i] * tz;
+            o >= 0.0 && o <= tmax[i]
+        });
+        if !yaw_fits {
+            for i in 0..4 {
+                let y = m[2][i] * tz;
+                if y > 0.0 {
+                    k = k.min((tmax[i] - out[i]).max(0.0) / y);
+                } else if y < 0.0 {
+                    k = k.min(out[i].max(0.0) / -y);
+                }
             }
         }
         let saturated_yaw = k < 1.0;
-        out += yaw * k;
         let mut motor_cmd = [0.0; 4];
         let mut rotor_thrust_n = [0.0; 4];
         for i in 0..4 {
-            let t = if out[i].is_finite() {
-                out[i].clamp(0.0, tmax[i])
+            let o = out[i] + m[2][i] * tz * k;
+            let t = if o.is_finite() {
+                o.clamp(0.0, tmax[i])
             } else {
                 0.0
             };
             rotor_thrust_n[i] = t;
             // Thrust ∝ ω² and ω ∝ command (seed 002 (15), (23)): command = √(T/T_max).
-            motor_cmd[i] = if tmax[i] > 0.0 {
-                (t / tmax[i]).sqrt()
-            } else {
-                0.0
-            };
+            motor_cmd[i] = (t * self.inv_thrust_max_n[i]).sqrt();
         }
         MixerOutput {
             motor_cmd,
@@ -144,7 +169,7 @@ impl Mixer {
 }
 
 /// Smallest-magnitude `s` such that `out + thr·s` lies in [0, tmax] where possible.
-fn fit_shift(out: &Vector4<f64>, thr: &Vector4<f64>, tmax: &Vector4<f64>) -> f64 {
+fn fit_shift(out: &[f64; 4], thr: &[f64; 4], tmax: &[f64; 4]) -> f64 {
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
     for i in 0..4 {
         if thr[i] > 0.0 {
@@ -165,12 +190,12 @@ fn fit_shift(out: &Vector4<f64>, thr: &Vector4<f64>, tmax: &Vector4<f64>) -> f64
     }
 }
 
-fn max4(v: &Vector4<f64>) -> f64 {
-    v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+fn max4(v: &[f64; 4]) -> f64 {
+    v[0].max(v[1]).max(v[2].max(v[3]))
 }
 
-fn min4(v: &Vector4<f64>) -> f64 {
-    v.iter().cloned().fold(f64::INFINITY, f64::min)
+fn min4(v: &[f64; 4]) -> f64 {
+    v[0].min(v[1]).min(v[2].min(v[3]))
 }
 
 #[cfg(test)]

@@ -283,7 +283,13 @@ impl Controller {
         now_us: u64,
         dt_s: f64,
     ) -> ControllerOutput {
-        let est = sanitize(est);
+        let est_fixed;
+        let est = if estimate_is_finite(est) {
+            est
+        } else {
+            est_fixed = sanitize(est);
+            &est_fixed
+        };
         let dt_s = if dt_s.is_finite() && dt_s > 0.0 {
             dt_s.min(0.1)
         } else {
@@ -303,12 +309,12 @@ impl Controller {
             self.reset();
             return self.output([0.0; 4], Vec3::zeros(), false);
         }
-        let g = self.gains;
         let tmax = self.limits.thrust_max_total_n;
-        let pos_period_us = (1e6 / g.pos_rate_hz.max(1.0)) as u64;
+        let pos_period_us = (1e6 / self.gains.pos_rate_hz.max(1.0)) as u64;
         if let Some(dt_pos) = self.pos_sched.due(now_us, pos_period_us.max(1)) {
-            let (demand, yaw_d) = self.guidance.update(&g, &task, &est, dt_pos);
-            self.update_yaw(&yaw_d, &est, dt_pos);
+            let g = self.gains;
+            let (demand, yaw_d) = self.guidance.update(&g, &task, est, dt_pos);
+            self.update_yaw(&yaw_d, est, dt_pos);
             let yaw_sp = self.yaw_sp_rad.unwrap_or_else(|| est.yaw_rad());
             let freeze = self.landed;
             self.rates_direct = false;
@@ -389,12 +395,16 @@ impl Controller {
                     self.thrust_n = thrust * tmax;
                 }
             }
-            self.land_detector(&task, &est, dt_pos);
+            self.land_detector(&task, est, dt_pos);
         }
-        let att_period_us = (1e6 / g.att_rate_hz.max(1.0)) as u64;
+        let att_period_us = (1e6 / self.gains.att_rate_hz.max(1.0)) as u64;
         if self.att_sched.due(now_us, att_period_us.max(1)).is_some() && !self.rates_direct {
-            self.rate_sp_frd_rad_s =
-                attitude::rate_setpoint(&g, &est.att, &self.att_sp, self.yaw_rate_ff_rad_s);
+            self.rate_sp_frd_rad_s = attitude::rate_setpoint(
+                &self.gains,
+                &est.att,
+                &self.att_sp,
+                self.yaw_rate_ff_rad_s,
+            );
         }
         if self.shutdown {
             // Landed at the end of a landing: spool down and wait for disarm.
@@ -403,7 +413,7 @@ impl Controller {
         }
         self.flags.landed = self.landed;
         let torque = self.rate.update(
-            &g,
+            &self.gains,
             &self.rate_sp_frd_rad_s,
             &est.rate_frd_rad_s,
             self.flags,
@@ -590,6 +600,13 @@ pub fn task_is_valid(task: &FlightTask) -> bool {
             ..
         } => ok(*roll) && ok(*pitch) && ok(*yaw) && ok(*throttle),
     }
+}
+
+/// Every field of the estimate finite (a sum is finite only if all terms are).
+fn estimate_is_finite(e: &StateEstimate) -> bool {
+    let s =
+        e.pos_ned_m.sum() + e.vel_ned_m_s.sum() + e.accel_ned_m_s2.sum() + e.rate_frd_rad_s.sum();
+    s.is_finite() && ok_quat(&e.att)
 }
 
 /// The estimate with any non-finite field replaced by a neutral value.
