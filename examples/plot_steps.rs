@@ -53,8 +53,13 @@ fn plot(
         .draw()?;
     for (name, s, color) in series {
         let c = *color;
+        // At most ~800 points per curve keeps the SVGs small.
+        let stride = (s.len() / 800).max(1);
         chart
-            .draw_series(LineSeries::new(s.iter().copied(), c.stroke_width(2)))?
+            .draw_series(LineSeries::new(
+                s.iter().step_by(stride).copied(),
+                c.stroke_width(2),
+            ))?
             .label(*name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }

@@ -22,7 +22,7 @@ const K_GPS_VEL: f64 = 0.5;
 /// Position innovation fed into velocity per fix [1/s].
 const K_GPS_POS_TO_VEL: f64 = 0.8;
 /// Tilt correction gain per fix (fraction of the observed tilt error).
-const K_TILT: f64 = 0.3;
+const K_TILT: f64 = 0.1;
 /// [1/s] heading correction gain from the magnetometer.
 const K_MAG: f64 = 0.5;
 /// Fraction of the baro height innovation applied per baro sample.
@@ -185,5 +185,77 @@ impl Estimator {
         self.est.att = Quat::from_euler_angles(roll, pitch, yaw);
         self.est.rate_frd_rad_s = s.gyro_frd_rad_s;
         self.est.time_us = s.time_us;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::rigid_body::BodyState;
+    use crate::world::sensors::{SensorConfig, Sensors};
+    use crate::world::{Airframe, Plant, PlantConfig};
+
+    fn angle_between(a: &Quat, b: &Quat) -> f64 {
+        a.angle_to(b)
+    }
+
+    #[test]
+    fn initialises_from_a_tilted_yawed_vehicle_at_rest() {
+        let mut plant = Plant::new(
+            &Airframe::x650(),
+            PlantConfig {
+                ground: false,
+                ..Default::default()
+            },
+        );
+        let att = Quat::from_euler_angles(0.1, -0.05, 2.0);
+        plant.set_body(BodyState {
+            att,
+            ..Default::default()
+        });
+        let mut s = Sensors::new(SensorConfig::default(), 1);
+        let mut e = Estimator::new();
+        // The plant's specific force at rest is −g along world z (no step taken).
+        let est = e.update(&s.sample(&plant, 0));
+        // One noisy sample: within 0.03 rad (1.7°).
+        assert!(
+            angle_between(&est.att, &att) < 0.03,
+            "{:?}",
+            est.att.euler_angles()
+        );
+        assert!(!est.gps_fix);
+    }
+
+    #[test]
+    fn position_follows_gps_and_tilt_error_is_corrected() {
+        let plant = Plant::new(&Airframe::x650(), PlantConfig::default());
+        let mut s = Sensors::new(SensorConfig::default(), 2);
+        let mut e = Estimator::new();
+        e.update(&s.sample(&plant, 0));
+        // Inject a 3° roll error into the estimate.
+        e.est.att = Quat::from_euler_angles(3f64.to_radians(), 0.0, 0.0) * e.est.att;
+        let mut est = e.est;
+        for k in 1..=20_000u64 {
+            est = e.update(&s.sample(&plant, k * 1000));
+        }
+        assert!(est.gps_fix);
+        assert!(est.pos_ned_m.norm() < 0.05, "{:?}", est.pos_ned_m);
+        assert!(est.vel_ned_m_s.norm() < 0.05, "{:?}", est.vel_ned_m_s);
+        let err = angle_between(&est.att, &plant.body().att).to_degrees();
+        // 3° initial error, GPS-velocity noise keeps a residual of a few tenths of a degree.
+        assert!(err < 0.5, "attitude error {err} deg after 20 s");
+    }
+
+    #[test]
+    fn non_finite_sample_is_ignored() {
+        let plant = Plant::new(&Airframe::x650(), PlantConfig::default());
+        let mut s = Sensors::new(SensorConfig::default(), 2);
+        let mut e = Estimator::new();
+        let before = e.update(&s.sample(&plant, 0));
+        let mut bad = s.sample(&plant, 1000);
+        bad.gyro_frd_rad_s.x = f64::NAN;
+        let after = e.update(&bad);
+        assert_eq!(after.att, before.att);
+        assert!(after.pos_ned_m.iter().all(|v| v.is_finite()));
     }
 }

@@ -211,3 +211,67 @@ impl Sensors {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{Airframe, PlantConfig};
+
+    fn plant() -> Plant {
+        Plant::new(&Airframe::x650(), PlantConfig::default())
+    }
+
+    #[test]
+    fn rates_fix_and_seeded_noise() {
+        let p = plant();
+        let mut s = Sensors::new(SensorConfig::default(), 7);
+        let (mut gps, mut fixes, mut baro) = (0, 0, 0);
+        let mut first_fix_us = None;
+        for k in 0..2000u64 {
+            let x = s.sample(&p, k * 1000);
+            if let Some(g) = x.gps {
+                gps += 1;
+                if g.fix {
+                    fixes += 1;
+                    first_fix_us.get_or_insert(k * 1000);
+                }
+            }
+            baro += x.baro_fresh as u32;
+        }
+        assert_eq!(gps, 20); // 10 Hz over 2 s
+        assert_eq!(baro, 100); // 50 Hz
+        assert_eq!(first_fix_us, Some(500_000));
+        assert_eq!(fixes, 15);
+        let mut a = Sensors::new(SensorConfig::default(), 7);
+        let mut b = Sensors::new(SensorConfig::default(), 7);
+        let mut c = Sensors::new(SensorConfig::default(), 8);
+        let (sa, sb, sc) = (a.sample(&p, 0), b.sample(&p, 0), c.sample(&p, 0));
+        assert_eq!(sa, sb);
+        assert_ne!(sa.gyro_frd_rad_s, sc.gyro_frd_rad_s);
+    }
+
+    #[test]
+    fn noise_has_the_configured_spread_and_truth_as_mean() {
+        let p = plant();
+        let cfg = SensorConfig::default();
+        let mut s = Sensors::new(cfg, 3);
+        let n = 20_000;
+        let (mut sum, mut sq) = (Vec3::zeros(), 0.0);
+        for k in 0..n {
+            let x = s.sample(&p, k * 1000);
+            sum += x.accel_frd_m_s2;
+            sq += (x.accel_frd_m_s2.x).powi(2);
+            assert!((x.mag_frd.norm() - 1.0).abs() < 1e-9);
+        }
+        let mean = sum / n as f64;
+        assert!(
+            (mean - Vec3::new(0.0, 0.0, -crate::GRAVITY_M_S2)).norm() < 1e-3,
+            "{mean:?}"
+        );
+        let sigma = (sq / n as f64).sqrt();
+        assert!(
+            (sigma - cfg.accel_noise_m_s2).abs() < 0.05 * cfg.accel_noise_m_s2,
+            "{sigma}"
+        );
+    }
+}
