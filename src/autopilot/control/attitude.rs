@@ -7,7 +7,7 @@
 
 use super::params::Gains;
 use crate::{Quat, Vec3};
-use nalgebra::{Matrix3, Rotation3, Unit};
+use nalgebra::{Matrix3, Quaternion, Rotation3};
 
 /// Attitude setpoint whose body −z axis points along `thrust_ned` (any magnitude > 0) and
 /// whose heading is `yaw_rad`. Falls back to level when the vector is degenerate.
@@ -41,35 +41,43 @@ pub fn tilt_rad(att: &Quat) -> f64 {
 /// [rad/s] body-rate setpoint (FRD) to go from `att` to `att_sp`, plus `yaw_rate_ff_rad_s`
 /// (world-z yaw rate feed-forward), limited per axis.
 pub fn rate_setpoint(g: &Gains, att: &Quat, att_sp: &Quat, yaw_rate_ff_rad_s: f64) -> Vec3 {
+    let q = *att.quaternion();
     let e_z = att * Vec3::z();
     let e_z_d = att_sp * Vec3::z();
-    // Shortest rotation taking the current z axis onto the desired one (world frame).
-    let q_red_delta = Quat::rotation_between(&e_z, &e_z_d).unwrap_or_else(|| {
-        // Opposite axes: rotate about body x by π.
-        Quat::from_axis_angle(&Unit::new_normalize(att * Vec3::x()), std::f64::consts::PI)
-    });
-    let q_red = q_red_delta * att;
+    // Shortest rotation taking the current z axis onto the desired one (world frame):
+    // the half-way quaternion (1 + a·b, a × b), normalised; no trigonometry.
+    let d = e_z.dot(&e_z_d);
+    let c = e_z.cross(&e_z_d);
+    let q_red_delta = if d > -1.0 + 1e-9 {
+        let h = Quaternion::new(1.0 + d, c.x, c.y, c.z);
+        h / h.norm()
+    } else {
+        // Opposite axes: rotate about the body x axis by π.
+        let x = att * Vec3::x();
+        Quaternion::new(0.0, x.x, x.y, x.z)
+    };
+    let q_red = q_red_delta * q;
     // Remaining rotation about the (new) z axis, scaled by the yaw weight.
-    let mut q_mix = q_red.inverse() * att_sp;
-    let (w, z) = (q_mix.w, q_mix.k);
-    let w = if w < 0.0 { -w } else { w };
-    let z = if q_mix.w < 0.0 { -z } else { z };
-    let yaw_angle = 2.0
-        * z.atan2(w)
-            .clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
+    let mut q_mix = q_red.conjugate() * att_sp.quaternion();
+    if q_mix.w < 0.0 {
+        q_mix = -q_mix;
+    }
     let yaw_w = g.yaw_weight.clamp(0.0, 1.0);
-    q_mix = Quat::from_axis_angle(&Vec3::z_axis(), yaw_angle * yaw_w);
-    let q_sp = q_red * q_mix;
-    let q_err = att.inverse() * q_sp;
-    let sign = if q_err.w >= 0.0 { 1.0 } else { -1.0 };
-    let e = Vec3::new(q_err.i, q_err.j, q_err.k) * (2.0 * sign);
+    let half = q_mix.k.atan2(q_mix.w) * yaw_w;
+    let (s, co) = half.sin_cos();
+    let q_sp = q_red * Quaternion::new(co, 0.0, 0.0, s);
+    let q_err = q.conjugate() * q_sp;
+    let sign = if q_err.w >= 0.0 { 2.0 } else { -2.0 };
+    let e = Vec3::new(q_err.i, q_err.j, q_err.k) * sign;
     let mut rate = Vec3::new(
         g.att_p[0] * e.x,
         g.att_p[1] * e.y,
         g.att_p[2] * e.z / yaw_w.max(1e-3),
     );
     // Yaw feed-forward, world z expressed in body.
-    rate += (att.inverse() * Vec3::z()) * yaw_rate_ff_rad_s;
+    if yaw_rate_ff_rad_s != 0.0 {
+        rate += att.inverse_transform_vector(&Vec3::z()) * yaw_rate_ff_rad_s;
+    }
     for i in 0..3 {
         let lim = g.rate_max_rad_s[i];
         rate[i] = if rate[i].is_finite() {

@@ -116,6 +116,9 @@ pub struct Controller {
     guidance: Guidance,
     pos_sched: Schedule,
     att_sched: Schedule,
+    /// [µs] position/velocity and attitude stage periods.
+    pos_period_us: u64,
+    att_period_us: u64,
     yaw_sp_rad: Option<f64>,
     yaw_rate_ff_rad_s: f64,
     att_sp: Quat,
@@ -177,6 +180,8 @@ impl Controller {
             guidance: Guidance::default(),
             pos_sched: Schedule::default(),
             att_sched: Schedule::default(),
+            pos_period_us: 10_000,
+            att_period_us: 4_000,
             yaw_sp_rad: None,
             yaw_rate_ff_rad_s: 0.0,
             att_sp: Quat::identity(),
@@ -212,6 +217,8 @@ impl Controller {
         };
         g.thr_hover = Some(hover_frac);
         self.limits.hover_thrust_n = hover_frac * tmax;
+        self.pos_period_us = ((1e6 / g.pos_rate_hz.max(1.0)) as u64).max(1);
+        self.att_period_us = ((1e6 / g.att_rate_hz.max(1.0)) as u64).max(1);
         self.gains = g;
     }
 
@@ -310,8 +317,7 @@ impl Controller {
             return self.output([0.0; 4], Vec3::zeros(), false);
         }
         let tmax = self.limits.thrust_max_total_n;
-        let pos_period_us = (1e6 / self.gains.pos_rate_hz.max(1.0)) as u64;
-        if let Some(dt_pos) = self.pos_sched.due(now_us, pos_period_us.max(1)) {
+        if let Some(dt_pos) = self.pos_sched.due(now_us, self.pos_period_us) {
             let g = self.gains;
             let (demand, yaw_d) = self.guidance.update(&g, &task, est, dt_pos);
             self.update_yaw(&yaw_d, est, dt_pos);
@@ -397,8 +403,7 @@ impl Controller {
             }
             self.land_detector(&task, est, dt_pos);
         }
-        let att_period_us = (1e6 / self.gains.att_rate_hz.max(1.0)) as u64;
-        if self.att_sched.due(now_us, att_period_us.max(1)).is_some() && !self.rates_direct {
+        if self.att_sched.due(now_us, self.att_period_us).is_some() && !self.rates_direct {
             self.rate_sp_frd_rad_s = attitude::rate_setpoint(
                 &self.gains,
                 &est.att,
