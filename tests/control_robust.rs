@@ -91,6 +91,7 @@ fn non_finite_and_huge_setpoints_hold_position_and_never_nan() {
     let mut cl = settled(&a, &p, PlantConfig::default(), 2.0);
     let here = Vec3::new(0.0, 0.0, START_Z_M);
     let tilt_max = p.get("MPC_TILTMAX_AIR").to_radians();
+    let mut worst: f64 = 0.0;
     for b in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e30, -1e30] {
         for task in bad_tasks(b) {
             let tr = record(&mut cl, &task, 0.5, 5);
@@ -103,7 +104,9 @@ fn non_finite_and_huge_setpoints_hold_position_and_never_nan() {
                 assert!(r.tilt_rad <= tilt_max, "tilt {} for {task:?}", r.tilt_rad);
             }
             let err = (cl.body().pos_ned_m - here).norm();
+            worst = worst.max(err);
             assert!(err < 0.3, "moved {err} m for {task:?}");
         }
     }
+    println!("largest distance from the hold point: {worst:.3} m");
 }

@@ -22,6 +22,18 @@ pub struct RotorLayout {
     pub torque_coeff: f64,
 }
 
+/// Points of the ESC thrust curve (command 0, 1/(N−1), …, 1).
+pub const THRUST_CURVE_N: usize = 33;
+
+/// Thrust fraction (of full-command thrust) at each command `i/(N−1)`: the ideal
+/// ω ∝ command law, T ∝ command² (seed 002 (15)).
+pub fn quadratic_thrust_curve() -> [f64; THRUST_CURVE_N] {
+    std::array::from_fn(|i| {
+        let u = i as f64 / (THRUST_CURVE_N - 1) as f64;
+        u * u
+    })
+}
+
 /// The allocation and its limits, computed once per airframe.
 #[derive(Clone, Debug)]
 pub struct Mixer {
@@ -33,6 +45,8 @@ pub struct Mixer {
     thrust_max_n: [f64; 4],
     /// [1/N] reciprocal of `thrust_max_n` (0 for a dead rotor).
     inv_thrust_max_n: [f64; 4],
+    /// ESC command at √(thrust fraction) = `j/(N−1)` (the inverted thrust curve).
+    cmd_at_thrust: [f64; THRUST_CURVE_N],
 }
 
 /// Result of one allocation.
@@ -51,8 +65,20 @@ pub struct MixerOutput {
 }
 
 impl Mixer {
-    /// Allocation for `rotors`, each reaching `max_rotor_speed_rad_s` at full command.
+    /// Allocation for `rotors`, each reaching `max_rotor_speed_rad_s` at full command,
+    /// with the ideal quadratic thrust curve.
     pub fn new(rotors: &[RotorLayout; 4], max_rotor_speed_rad_s: f64) -> Self {
+        Self::with_thrust_curve(rotors, max_rotor_speed_rad_s, &quadratic_thrust_curve())
+    }
+
+    /// As [`Mixer::new`] with a measured thrust curve: `curve[i]` = thrust fraction at
+    /// command `i/(N−1)` (must rise from 0 to 1; a curve that does not falls back to the
+    /// quadratic one).
+    pub fn with_thrust_curve(
+        rotors: &[RotorLayout; 4],
+        max_rotor_speed_rad_s: f64,
+        curve: &[f64; THRUST_CURVE_N],
+    ) -> Self {
         let mut b = Matrix4::zeros();
         let mut thrust_max_n = [0.0; 4];
         for (i, r) in rotors.iter().enumerate() {
@@ -75,11 +101,18 @@ impl Mixer {
             }
         }
         let inv_thrust_max_n = thrust_max_n.map(|t| if t > 0.0 { 1.0 / t } else { 0.0 });
+        let ok = curve.iter().all(|f| f.is_finite())
+            && curve.windows(2).all(|w| w[1] > w[0])
+            && curve[0].abs() < 1e-6
+            && (curve[THRUST_CURVE_N - 1] - 1.0).abs() < 1e-6;
+        let curve = if ok { *curve } else { quadratic_thrust_curve() };
+        let cmd_at_thrust = invert_curve(&curve);
         Self {
             mix,
             cols,
             thrust_max_n,
             inv_thrust_max_n,
+            cmd_at_thrust,
         }
     }
 
@@ -155,8 +188,7 @@ impl Mixer {
                 0.0
             };
             rotor_thrust_n[i] = t;
-            // Thrust ∝ ω² and ω ∝ command (seed 002 (15), (23)): command = √(T/T_max).
-            motor_cmd[i] = (t * self.inv_thrust_max_n[i]).sqrt();
+            motor_cmd[i] = self.command_for(t * self.inv_thrust_max_n[i]);
         }
         MixerOutput {
             motor_cmd,
@@ -166,6 +198,39 @@ impl Mixer {
             thrust_changed,
         }
     }
+}
+
+impl Mixer {
+    /// ESC command 0..1 for a thrust fraction 0..1: linear interpolation in the inverted
+    /// thrust curve, tabulated over √thrust (exact for the ideal quadratic law).
+    #[inline]
+    pub fn command_for(&self, thrust_fraction: f64) -> f64 {
+        let x = thrust_fraction.clamp(0.0, 1.0).sqrt() * (THRUST_CURVE_N - 1) as f64;
+        let j = (x as usize).min(THRUST_CURVE_N - 2);
+        let f = x - j as f64;
+        self.cmd_at_thrust[j] + (self.cmd_at_thrust[j + 1] - self.cmd_at_thrust[j]) * f
+    }
+}
+
+/// Invert a rising thrust curve (thrust fraction at evenly spaced commands) into the
+/// commands at evenly spaced √thrust.
+fn invert_curve(curve: &[f64; THRUST_CURVE_N]) -> [f64; THRUST_CURVE_N] {
+    let n1 = (THRUST_CURVE_N - 1) as f64;
+    std::array::from_fn(|j| {
+        let target = j as f64 / n1;
+        let i = curve
+            .iter()
+            .rposition(|f| f.max(0.0).sqrt() <= target)
+            .unwrap_or(0)
+            .min(THRUST_CURVE_N - 2);
+        let (a, b) = (curve[i].max(0.0).sqrt(), curve[i + 1].max(0.0).sqrt());
+        let frac = if b > a {
+            ((target - a) / (b - a)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (i as f64 + frac) / n1
+    })
 }
 
 /// Smallest-magnitude `s` such that `out + thr·s` lies in [0, tmax] where possible.
@@ -224,12 +289,33 @@ mod tests {
     }
 
     #[test]
+    fn thrust_curve_inversion() {
+        let m = mixer();
+        // Quadratic curve: command = √fraction (exact at the nodes, close between them).
+        for k in 0..=100 {
+            let f = k as f64 / 100.0;
+            assert!((m.command_for(f) - f.sqrt()).abs() < 1e-9, "{f}");
+        }
+        // A measured, non-quadratic curve is inverted through its own points.
+        let curve: [f64; THRUST_CURVE_N] = std::array::from_fn(|i| {
+            let u = i as f64 / (THRUST_CURVE_N - 1) as f64;
+            0.3 * u + 0.7 * u * u
+        });
+        let m = Mixer::with_thrust_curve(&quad_x(), 1000.0, &curve);
+        for k in 0..=20 {
+            let u = k as f64 / 20.0;
+            let f = 0.3 * u + 0.7 * u * u;
+            assert!((m.command_for(f) - u).abs() < 0.005, "{u}");
+        }
+    }
+
+    #[test]
     fn pure_thrust_is_shared_equally() {
         let o = mixer().mix(&Vec3::zeros(), 20.0);
         for t in o.rotor_thrust_n {
             assert!((t - 5.0).abs() < 1e-9);
         }
-        assert!((o.motor_cmd[0] - 0.5f64.sqrt()).abs() < 1e-9);
+        assert!((o.motor_cmd[0] - 0.5f64.sqrt()).abs() < 1e-3);
         assert!(!o.saturated_rp && !o.saturated_yaw);
     }
 

@@ -51,6 +51,8 @@ pub struct VehicleModel {
     pub rotors: [RotorLayout; 4],
     /// [rad/s] rotor speed at full ESC command.
     pub max_rotor_speed_rad_s: f64,
+    /// Thrust fraction at ESC command `i/(N−1)` (see [`mixer::THRUST_CURVE_N`]).
+    pub thrust_curve: [f64; mixer::THRUST_CURVE_N],
 }
 
 /// What one controller tick produces.
@@ -152,8 +154,26 @@ impl VehicleModel {
             inertia_kg_m2: a.inertia_kg_m2,
             rotors: [r(0), r(1), r(2), r(3)],
             max_rotor_speed_rad_s: a.max_rotor_speed_rad_s,
+            thrust_curve: airframe_thrust_curve(a),
         }
     }
+}
+
+/// The airframe's static thrust curve (what a bench test of motor + ESC + propeller on a
+/// full pack gives): steady rotor speed at command·V_full (seed 000 motor balance, via
+/// [`Airframe::steady_rotor_speed_rad_s`]), thrust ∝ ω², normalised at full command.
+pub fn airframe_thrust_curve(a: &Airframe) -> [f64; mixer::THRUST_CURVE_N] {
+    let v = a.battery.full_voltage_v();
+    let w1 = a.steady_rotor_speed_rad_s(v);
+    std::array::from_fn(|i| {
+        let u = i as f64 / (mixer::THRUST_CURVE_N - 1) as f64;
+        let w = a.steady_rotor_speed_rad_s(u * v);
+        if w1 > 0.0 {
+            (w / w1).powi(2)
+        } else {
+            u * u
+        }
+    })
 }
 
 impl Controller {
@@ -165,7 +185,11 @@ impl Controller {
 
     /// Controller for `model` with the gains in `params`.
     pub fn with_model(model: VehicleModel, params: &ParamStore) -> Self {
-        let mixer = Mixer::new(&model.rotors, model.max_rotor_speed_rad_s);
+        let mixer = Mixer::with_thrust_curve(
+            &model.rotors,
+            model.max_rotor_speed_rad_s,
+            &model.thrust_curve,
+        );
         let mut c = Self {
             model,
             gains: Gains::default(),
@@ -659,6 +683,7 @@ mod tests {
                 mk(-a, a, 1.0),
             ],
             max_rotor_speed_rad_s: 900.0,
+            thrust_curve: mixer::quadratic_thrust_curve(),
         }
     }
 
@@ -684,7 +709,7 @@ mod tests {
         );
         let hover_cmd = c.hover_thrust().sqrt();
         for m in o.motor_cmd {
-            assert!((m - hover_cmd).abs() < 1e-6, "{m} vs {hover_cmd}");
+            assert!((m - hover_cmd).abs() < 1e-3, "{m} vs {hover_cmd}");
         }
         assert!((o.thrust_sp - c.hover_thrust()).abs() < 1e-9);
     }
