@@ -7,12 +7,18 @@
 //! Euler terms are evaluated at every RK4 stage. Nothing here allocates.
 
 use super::airframe::Airframe;
-use super::battery::{BatteryConst, BatteryState, BatteryStatus};
-use super::environment::{air_density_kg_m3, Wind, WindConfig};
-use super::ground::GroundContact;
+use super::battery::{BatteryConst, BatteryState};
+use super::environment::{air_density_kg_m3, Wind};
 use super::motor::{MotorConst, MotorState};
-use super::rigid_body::{air_velocity_frd, rk4_step, BodyConst, BodyLoad, BodyState};
-use super::rotor::{rotor_wrench, BladeConst, RotorWrench};
+use super::rigid_body::{air_velocity_frd, rk4_step, BodyConst, BodyLoad};
+use super::rotor::{rotor_wrench, BladeConst};
+
+// The plant's interface types, importable from here as well as from `world`.
+pub use super::battery::BatteryStatus;
+pub use super::environment::WindConfig;
+pub use super::ground::GroundContact;
+pub use super::rigid_body::BodyState;
+pub use super::rotor::RotorWrench;
 use crate::{Quat, Vec3, GRAVITY_M_S2};
 
 /// How the plant is set up.
@@ -392,6 +398,62 @@ mod tests {
             c => panic!("{c:?}"),
         }
         assert_eq!(p.rotor_speed_rad_s(), [0.0; 4]);
+    }
+
+    #[test]
+    fn gusts_are_reproducible_per_seed() {
+        let a = Airframe::x650();
+        let run = |seed: u64| {
+            let cfg = PlantConfig {
+                seed,
+                ground: false,
+                wind: WindConfig::from_speed_direction(3.0, 45.0, 2.0),
+                ..PlantConfig::default()
+            };
+            let mut p = Plant::new(&a, cfg);
+            let w = a.hover_rotor_speed_rad_s();
+            p.set_rotor_speeds(&[w; 4]);
+            for _ in 0..2000 {
+                p.step_rotor_speeds(&[w; 4], 1e-3);
+            }
+            *p.body()
+        };
+        assert_eq!(run(5), run(5));
+        assert_ne!(run(5).pos_ned_m, run(6).pos_ned_m);
+        // drag pulls the vehicle along with the wind (from the north-east -> south-west)
+        let b = run(5);
+        assert!(
+            b.vel_ned_m_s.x < 0.0 && b.vel_ned_m_s.y < 0.0,
+            "{}",
+            b.vel_ned_m_s
+        );
+    }
+
+    #[test]
+    fn soft_touchdown_lands_without_bounce() {
+        let a = Airframe::x650();
+        let mut p = Plant::new(&a, PlantConfig::default());
+        let mut s = *p.body();
+        s.pos_ned_m.z = -0.3; // dropped from 30 cm: touches down at ~2.4 m/s (< 3 m/s)
+        p.set_body(s);
+        assert_eq!(p.contact(), GroundContact::Airborne);
+        let mut touchdown_speed = 0.0;
+        for _ in 0..2000 {
+            let vz = p.body().vel_ned_m_s.z;
+            p.step(&[0.0; 4], 1e-3);
+            if touchdown_speed == 0.0 && p.contact() == GroundContact::OnGround {
+                touchdown_speed = vz;
+            }
+            if p.contact() == GroundContact::OnGround {
+                assert_eq!(p.body().pos_ned_m.z, 0.0); // never below, never bounces up
+            }
+        }
+        assert!(
+            touchdown_speed > 2.0 && touchdown_speed < 3.0,
+            "{touchdown_speed}"
+        );
+        assert_eq!(p.contact(), GroundContact::OnGround);
+        assert_eq!(p.body().vel_ned_m_s, Vec3::zeros());
     }
 
     #[test]
