@@ -51,7 +51,8 @@ pub enum FlightTask {
         thrust: f64,
     },
     /// Pilot sticks: `roll`, `pitch`, `yaw` −1..1, `throttle` 0..1, interpreted per
-    /// [`StickMode`].
+    /// [`StickMode`]. Signs: roll + = right, pitch + = stick forward (nose down, fly
+    /// forward), yaw + = clockwise from above; throttle ½ = hover / hold altitude.
     Manual {
         roll: f64,
         pitch: f64,
