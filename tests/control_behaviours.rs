@@ -200,3 +200,28 @@ fn idle_outputs_zero() {
     let o = *cl.step(&FlightTask::Idle);
     assert_eq!(o.motor_cmd, [0.0; 4]);
 }
+
+#[test]
+fn descending_in_flight_is_not_taken_for_a_landing() {
+    let a = Airframe::x650();
+    let p = ParamStore::default();
+    let mut cl = settled(&a, &p, PlantConfig::default(), 2.0);
+    let down = FlightTask::Hold {
+        pos_ned_m: start() + Vec3::new(0.0, 0.0, 8.0),
+        yaw_rad: None,
+    };
+    let mut landed = false;
+    cl.run(&down, 12.0, |c| landed |= c.controller.landed_detected());
+    assert!(!landed);
+    assert!((cl.body().pos_ned_m.z - (START_Z_M + 8.0)).abs() < 0.1);
+    // A slow offboard descent neither.
+    let slow = FlightTask::Trajectory {
+        pos_ned_m: None,
+        vel_ned_m_s: Some(Vec3::new(0.0, 0.0, 0.1)),
+        accel_ned_m_s2: None,
+        yaw_rad: None,
+        yaw_rate_rad_s: None,
+    };
+    cl.run(&slow, 5.0, |c| landed |= c.controller.landed_detected());
+    assert!(!landed);
+}
