@@ -22,7 +22,7 @@ const K_GPS_VEL: f64 = 0.5;
 /// Position innovation fed into velocity per fix [1/s].
 const K_GPS_POS_TO_VEL: f64 = 0.8;
 /// Tilt correction gain per fix (fraction of the observed tilt error).
-const K_TILT: f64 = 0.3;
+const K_TILT: f64 = 0.1;
 /// [1/s] heading correction gain from the magnetometer.
 const K_MAG: f64 = 0.5;
 /// Fraction of the baro height innovation applied per baro sample.
@@ -41,6 +41,8 @@ pub struct Estimator {
     fixed: bool,
     /// [m] NED z of the barometer's zero (set at the first GPS fix).
     baro_zero_z_m: Option<f64>,
+    /// [µs] time of the previous magnetometer reading.
+    last_mag_us: Option<u64>,
 }
 
 impl Default for Estimator {
@@ -58,6 +60,7 @@ impl Estimator {
             mag_ref_ned: mag_reference_ned(),
             fixed: false,
             baro_zero_z_m: None,
+            last_mag_us: None,
         }
     }
 
@@ -68,12 +71,8 @@ impl Estimator {
 
     /// Fold in one sensor sample and return the new estimate.
     pub fn update(&mut self, s: &SensorSample) -> StateEstimate {
-        let valid = s
-            .gyro_frd_rad_s
-            .iter()
-            .chain(s.accel_frd_m_s2.iter())
-            .chain(s.mag_frd.iter())
-            .all(|v| v.is_finite());
+        // A sum is finite only if every term is.
+        let valid = (s.gyro_frd_rad_s.sum() + s.accel_frd_m_s2.sum() + s.mag_frd.sum()).is_finite();
         if !valid {
             self.est.time_us = s.time_us;
             return self.est;
@@ -89,7 +88,10 @@ impl Estimator {
         let e = &mut self.est;
         // Attitude propagation: body rate integrated on the right.
         let w = s.gyro_frd_rad_s;
-        e.att *= Quat::from_scaled_axis(w * dt);
+        // First order in ω·dt (≤ a few mrad per step), renormalised below.
+        let h = w * (0.5 * dt);
+        let q = e.att.into_inner();
+        e.att = Quat::new_unchecked(q + q * nalgebra::Quaternion::new(0.0, h.x, h.y, h.z));
         e.rate_frd_rad_s = w;
         // Strapdown: a = R·f + g (seed 001 (4-19)).
         let f_ned = e.att * s.accel_frd_m_s2;
@@ -98,15 +100,26 @@ impl Estimator {
         e.vel_ned_m_s += a * dt;
         let k_a = dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * ACCEL_CUTOFF_HZ));
         e.accel_ned_m_s2 += (a - e.accel_ned_m_s2) * k_a;
-        // Heading from the magnetometer: compare horizontal projections.
-        let m_ned = e.att * s.mag_frd;
-        let (mh, rh) = (
-            Vec3::new(m_ned.x, m_ned.y, 0.0),
-            Vec3::new(self.mag_ref_ned.x, self.mag_ref_ned.y, 0.0),
-        );
-        if mh.norm() > 0.1 && rh.norm() > 0.1 {
-            let err = mh.normalize().cross(&rh.normalize()).z;
-            e.att = Quat::from_scaled_axis(Vec3::new(0.0, 0.0, K_MAG * err * dt)) * e.att;
+        // Heading from the magnetometer (50 Hz): compare horizontal projections.
+        if s.mag_fresh {
+            let m_ned = e.att * s.mag_frd;
+            let (mh, rh) = (
+                Vec3::new(m_ned.x, m_ned.y, 0.0),
+                Vec3::new(self.mag_ref_ned.x, self.mag_ref_ned.y, 0.0),
+            );
+            let (nm, nr) = (mh.norm(), rh.norm());
+            if nm > 0.1 && nr > 0.1 {
+                let err = mh.cross(&rh).z / (nm * nr);
+                let dt_mag = s
+                    .time_us
+                    .saturating_sub(self.last_mag_us.unwrap_or(s.time_us))
+                    as f64
+                    * 1e-6;
+                let half = 0.5 * K_MAG * err * dt_mag;
+                let q = e.att.into_inner();
+                e.att = Quat::new_unchecked(nalgebra::Quaternion::new(1.0, 0.0, 0.0, half) * q);
+            }
+            self.last_mag_us = Some(s.time_us);
         }
         if let Some(g) = s.gps.filter(|g| {
             g.fix
@@ -172,5 +185,77 @@ impl Estimator {
         self.est.att = Quat::from_euler_angles(roll, pitch, yaw);
         self.est.rate_frd_rad_s = s.gyro_frd_rad_s;
         self.est.time_us = s.time_us;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::rigid_body::BodyState;
+    use crate::world::sensors::{SensorConfig, Sensors};
+    use crate::world::{Airframe, Plant, PlantConfig};
+
+    fn angle_between(a: &Quat, b: &Quat) -> f64 {
+        a.angle_to(b)
+    }
+
+    #[test]
+    fn initialises_from_a_tilted_yawed_vehicle_at_rest() {
+        let mut plant = Plant::new(
+            &Airframe::x650(),
+            PlantConfig {
+                ground: false,
+                ..Default::default()
+            },
+        );
+        let att = Quat::from_euler_angles(0.1, -0.05, 2.0);
+        plant.set_body(BodyState {
+            att,
+            ..Default::default()
+        });
+        let mut s = Sensors::new(SensorConfig::default(), 1);
+        let mut e = Estimator::new();
+        // The plant's specific force at rest is −g along world z (no step taken).
+        let est = e.update(&s.sample(&plant, 0));
+        // One noisy sample: within 0.03 rad (1.7°).
+        assert!(
+            angle_between(&est.att, &att) < 0.03,
+            "{:?}",
+            est.att.euler_angles()
+        );
+        assert!(!est.gps_fix);
+    }
+
+    #[test]
+    fn position_follows_gps_and_tilt_error_is_corrected() {
+        let plant = Plant::new(&Airframe::x650(), PlantConfig::default());
+        let mut s = Sensors::new(SensorConfig::default(), 2);
+        let mut e = Estimator::new();
+        e.update(&s.sample(&plant, 0));
+        // Inject a 3° roll error into the estimate.
+        e.est.att = Quat::from_euler_angles(3f64.to_radians(), 0.0, 0.0) * e.est.att;
+        let mut est = e.est;
+        for k in 1..=20_000u64 {
+            est = e.update(&s.sample(&plant, k * 1000));
+        }
+        assert!(est.gps_fix);
+        assert!(est.pos_ned_m.norm() < 0.05, "{:?}", est.pos_ned_m);
+        assert!(est.vel_ned_m_s.norm() < 0.05, "{:?}", est.vel_ned_m_s);
+        let err = angle_between(&est.att, &plant.body().att).to_degrees();
+        // 3° initial error, GPS-velocity noise keeps a residual of a few tenths of a degree.
+        assert!(err < 0.5, "attitude error {err} deg after 20 s");
+    }
+
+    #[test]
+    fn non_finite_sample_is_ignored() {
+        let plant = Plant::new(&Airframe::x650(), PlantConfig::default());
+        let mut s = Sensors::new(SensorConfig::default(), 2);
+        let mut e = Estimator::new();
+        let before = e.update(&s.sample(&plant, 0));
+        let mut bad = s.sample(&plant, 1000);
+        bad.gyro_frd_rad_s.x = f64::NAN;
+        let after = e.update(&bad);
+        assert_eq!(after.att, before.att);
+        assert!(after.pos_ned_m.iter().all(|v| v.is_finite()));
     }
 }

@@ -7,7 +7,7 @@
 //! then collective thrust, then yaw.
 
 use crate::Vec3;
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::Matrix4;
 
 /// One rotor as the mixer needs it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -22,13 +22,31 @@ pub struct RotorLayout {
     pub torque_coeff: f64,
 }
 
+/// Points of the ESC thrust curve (command 0, 1/(N−1), …, 1).
+pub const THRUST_CURVE_N: usize = 33;
+
+/// Thrust fraction (of full-command thrust) at each command `i/(N−1)`: the ideal
+/// ω ∝ command law, T ∝ command² (seed 002 (15)).
+pub fn quadratic_thrust_curve() -> [f64; THRUST_CURVE_N] {
+    std::array::from_fn(|i| {
+        let u = i as f64 / (THRUST_CURVE_N - 1) as f64;
+        u * u
+    })
+}
+
 /// The allocation and its limits, computed once per airframe.
 #[derive(Clone, Debug)]
 pub struct Mixer {
     /// Rotor thrust [N] per (τx, τy, τz [N·m], collective thrust [N]).
     mix: Matrix4<f64>,
+    /// The same matrix by column (τx, τy, τz, T), each a per-rotor array.
+    cols: [[f64; 4]; 4],
     /// [N] per rotor at full ESC command.
     thrust_max_n: [f64; 4],
+    /// [1/N] reciprocal of `thrust_max_n` (0 for a dead rotor).
+    inv_thrust_max_n: [f64; 4],
+    /// ESC command at √(thrust fraction) = `j/(N−1)` (the inverted thrust curve).
+    cmd_at_thrust: [f64; THRUST_CURVE_N],
 }
 
 /// Result of one allocation.
@@ -47,8 +65,20 @@ pub struct MixerOutput {
 }
 
 impl Mixer {
-    /// Allocation for `rotors`, each reaching `max_rotor_speed_rad_s` at full command.
+    /// Allocation for `rotors`, each reaching `max_rotor_speed_rad_s` at full command,
+    /// with the ideal quadratic thrust curve.
     pub fn new(rotors: &[RotorLayout; 4], max_rotor_speed_rad_s: f64) -> Self {
+        Self::with_thrust_curve(rotors, max_rotor_speed_rad_s, &quadratic_thrust_curve())
+    }
+
+    /// As [`Mixer::new`] with a measured thrust curve: `curve[i]` = thrust fraction at
+    /// command `i/(N−1)` (must rise from 0 to 1; a curve that does not falls back to the
+    /// quadratic one).
+    pub fn with_thrust_curve(
+        rotors: &[RotorLayout; 4],
+        max_rotor_speed_rad_s: f64,
+        curve: &[f64; THRUST_CURVE_N],
+    ) -> Self {
         let mut b = Matrix4::zeros();
         let mut thrust_max_n = [0.0; 4];
         for (i, r) in rotors.iter().enumerate() {
@@ -64,7 +94,26 @@ impl Mixer {
             thrust_max_n[i] = r.thrust_coeff * max_rotor_speed_rad_s * max_rotor_speed_rad_s;
         }
         let mix = b.pseudo_inverse(1e-12).unwrap_or_else(|_| Matrix4::zeros());
-        Self { mix, thrust_max_n }
+        let mut cols = [[0.0; 4]; 4];
+        for (j, col) in cols.iter_mut().enumerate() {
+            for (i, c) in col.iter_mut().enumerate() {
+                *c = mix[(i, j)];
+            }
+        }
+        let inv_thrust_max_n = thrust_max_n.map(|t| if t > 0.0 { 1.0 / t } else { 0.0 });
+        let ok = curve.iter().all(|f| f.is_finite())
+            && curve.windows(2).all(|w| w[1] > w[0])
+            && curve[0].abs() < 1e-6
+            && (curve[THRUST_CURVE_N - 1] - 1.0).abs() < 1e-6;
+        let curve = if ok { *curve } else { quadratic_thrust_curve() };
+        let cmd_at_thrust = invert_curve(&curve);
+        Self {
+            mix,
+            cols,
+            thrust_max_n,
+            inv_thrust_max_n,
+            cmd_at_thrust,
+        }
     }
 
     /// [N] total thrust at full command.
@@ -79,59 +128,67 @@ impl Mixer {
 
     /// Allocate `torque_frd_nm` and `thrust_n` (collective, upward along −z).
     pub fn mix(&self, torque_frd_nm: &Vec3, thrust_n: f64) -> MixerOutput {
-        let col = |j: usize| {
-            Vector4::new(
-                self.mix[(0, j)],
-                self.mix[(1, j)],
-                self.mix[(2, j)],
-                self.mix[(3, j)],
-            )
-        };
-        let rp = col(0) * torque_frd_nm.x + col(1) * torque_frd_nm.y;
-        let yaw = col(2) * torque_frd_nm.z;
-        let thr = col(3);
-        let tmax = Vector4::from(self.thrust_max_n);
-        let (mut out, mut saturated_rp, mut thrust_changed) = (rp + thr * thrust_n, false, false);
+        let m = &self.cols;
+        let tmax = &self.thrust_max_n;
+        let (tx, ty, tz) = (torque_frd_nm.x, torque_frd_nm.y, torque_frd_nm.z);
+        let mut rp = [0.0; 4];
+        let mut out = [0.0; 4];
+        for i in 0..4 {
+            rp[i] = m[0][i] * tx + m[1][i] * ty;
+            out[i] = rp[i] + m[3][i] * thrust_n;
+        }
+        let (mut saturated_rp, mut thrust_changed) = (false, false);
         // 1. roll/pitch: if the spread does not fit, scale it down around the middle.
         let spread = max4(&rp) - min4(&rp);
-        let room = min4(&tmax);
+        let room = min4(tmax);
         if spread > room {
             saturated_rp = true;
-            out = rp * (room / spread) + thr * thrust_n;
+            let k = room / spread;
+            for i in 0..4 {
+                out[i] = rp[i] * k + m[3][i] * thrust_n;
+            }
         }
         // 2. move collective thrust so that every rotor is within [0, max].
-        let shift = fit_shift(&out, &thr, &tmax);
+        let inside = (0..4).all(|i| out[i] >= 0.0 && out[i] <= tmax[i]);
+        let shift = if inside {
+            0.0
+        } else {
+            fit_shift(&out, &m[3], tmax)
+        };
         if shift != 0.0 {
-            out += thr * shift;
+            for i in 0..4 {
+                out[i] += m[3][i] * shift;
+            }
             thrust_changed = true;
         }
         // 3. yaw with what is left: largest k ≤ 1 keeping every rotor within limits.
         let mut k: f64 = 1.0;
-        for i in 0..4 {
-            let y = yaw[i];
-            if y > 0.0 {
-                k = k.min((tmax[i] - out[i]).max(0.0) / y);
-            } else if y < 0.0 {
-                k = k.min((out[i]).max(0.0) / -y);
+        let yaw_fits = (0..4).all(|i| {
+            let o = out[i] + m[2][i] * tz;
+            o >= 0.0 && o <= tmax[i]
+        });
+        if !yaw_fits {
+            for i in 0..4 {
+                let y = m[2][i] * tz;
+                if y > 0.0 {
+                    k = k.min((tmax[i] - out[i]).max(0.0) / y);
+                } else if y < 0.0 {
+                    k = k.min(out[i].max(0.0) / -y);
+                }
             }
         }
         let saturated_yaw = k < 1.0;
-        out += yaw * k;
         let mut motor_cmd = [0.0; 4];
         let mut rotor_thrust_n = [0.0; 4];
         for i in 0..4 {
-            let t = if out[i].is_finite() {
-                out[i].clamp(0.0, tmax[i])
+            let o = out[i] + m[2][i] * tz * k;
+            let t = if o.is_finite() {
+                o.clamp(0.0, tmax[i])
             } else {
                 0.0
             };
             rotor_thrust_n[i] = t;
-            // Thrust ∝ ω² and ω ∝ command (seed 002 (15), (23)): command = √(T/T_max).
-            motor_cmd[i] = if tmax[i] > 0.0 {
-                (t / tmax[i]).sqrt()
-            } else {
-                0.0
-            };
+            motor_cmd[i] = self.command_for(t * self.inv_thrust_max_n[i]);
         }
         MixerOutput {
             motor_cmd,
@@ -143,8 +200,41 @@ impl Mixer {
     }
 }
 
+impl Mixer {
+    /// ESC command 0..1 for a thrust fraction 0..1: linear interpolation in the inverted
+    /// thrust curve, tabulated over √thrust (exact for the ideal quadratic law).
+    #[inline]
+    pub fn command_for(&self, thrust_fraction: f64) -> f64 {
+        let x = thrust_fraction.clamp(0.0, 1.0).sqrt() * (THRUST_CURVE_N - 1) as f64;
+        let j = (x as usize).min(THRUST_CURVE_N - 2);
+        let f = x - j as f64;
+        self.cmd_at_thrust[j] + (self.cmd_at_thrust[j + 1] - self.cmd_at_thrust[j]) * f
+    }
+}
+
+/// Invert a rising thrust curve (thrust fraction at evenly spaced commands) into the
+/// commands at evenly spaced √thrust.
+fn invert_curve(curve: &[f64; THRUST_CURVE_N]) -> [f64; THRUST_CURVE_N] {
+    let n1 = (THRUST_CURVE_N - 1) as f64;
+    std::array::from_fn(|j| {
+        let target = j as f64 / n1;
+        let i = curve
+            .iter()
+            .rposition(|f| f.max(0.0).sqrt() <= target)
+            .unwrap_or(0)
+            .min(THRUST_CURVE_N - 2);
+        let (a, b) = (curve[i].max(0.0).sqrt(), curve[i + 1].max(0.0).sqrt());
+        let frac = if b > a {
+            ((target - a) / (b - a)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (i as f64 + frac) / n1
+    })
+}
+
 /// Smallest-magnitude `s` such that `out + thr·s` lies in [0, tmax] where possible.
-fn fit_shift(out: &Vector4<f64>, thr: &Vector4<f64>, tmax: &Vector4<f64>) -> f64 {
+fn fit_shift(out: &[f64; 4], thr: &[f64; 4], tmax: &[f64; 4]) -> f64 {
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
     for i in 0..4 {
         if thr[i] > 0.0 {
@@ -165,12 +255,12 @@ fn fit_shift(out: &Vector4<f64>, thr: &Vector4<f64>, tmax: &Vector4<f64>) -> f64
     }
 }
 
-fn max4(v: &Vector4<f64>) -> f64 {
-    v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+fn max4(v: &[f64; 4]) -> f64 {
+    v[0].max(v[1]).max(v[2].max(v[3]))
 }
 
-fn min4(v: &Vector4<f64>) -> f64 {
-    v.iter().cloned().fold(f64::INFINITY, f64::min)
+fn min4(v: &[f64; 4]) -> f64 {
+    v[0].min(v[1]).min(v[2].min(v[3]))
 }
 
 #[cfg(test)]
@@ -199,12 +289,33 @@ mod tests {
     }
 
     #[test]
+    fn thrust_curve_inversion() {
+        let m = mixer();
+        // Quadratic curve: command = √fraction (exact at the nodes, close between them).
+        for k in 0..=100 {
+            let f = k as f64 / 100.0;
+            assert!((m.command_for(f) - f.sqrt()).abs() < 1e-9, "{f}");
+        }
+        // A measured, non-quadratic curve is inverted through its own points.
+        let curve: [f64; THRUST_CURVE_N] = std::array::from_fn(|i| {
+            let u = i as f64 / (THRUST_CURVE_N - 1) as f64;
+            0.3 * u + 0.7 * u * u
+        });
+        let m = Mixer::with_thrust_curve(&quad_x(), 1000.0, &curve);
+        for k in 0..=20 {
+            let u = k as f64 / 20.0;
+            let f = 0.3 * u + 0.7 * u * u;
+            assert!((m.command_for(f) - u).abs() < 0.005, "{u}");
+        }
+    }
+
+    #[test]
     fn pure_thrust_is_shared_equally() {
         let o = mixer().mix(&Vec3::zeros(), 20.0);
         for t in o.rotor_thrust_n {
             assert!((t - 5.0).abs() < 1e-9);
         }
-        assert!((o.motor_cmd[0] - 0.5f64.sqrt()).abs() < 1e-9);
+        assert!((o.motor_cmd[0] - 0.5f64.sqrt()).abs() < 1e-3);
         assert!(!o.saturated_rp && !o.saturated_yaw);
     }
 

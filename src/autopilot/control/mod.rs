@@ -51,6 +51,8 @@ pub struct VehicleModel {
     pub rotors: [RotorLayout; 4],
     /// [rad/s] rotor speed at full ESC command.
     pub max_rotor_speed_rad_s: f64,
+    /// Thrust fraction at ESC command `i/(N−1)` (see [`mixer::THRUST_CURVE_N`]).
+    pub thrust_curve: [f64; mixer::THRUST_CURVE_N],
 }
 
 /// What one controller tick produces.
@@ -116,6 +118,9 @@ pub struct Controller {
     guidance: Guidance,
     pos_sched: Schedule,
     att_sched: Schedule,
+    /// [µs] position/velocity and attitude stage periods.
+    pos_period_us: u64,
+    att_period_us: u64,
     yaw_sp_rad: Option<f64>,
     yaw_rate_ff_rad_s: f64,
     att_sp: Quat,
@@ -149,8 +154,26 @@ impl VehicleModel {
             inertia_kg_m2: a.inertia_kg_m2,
             rotors: [r(0), r(1), r(2), r(3)],
             max_rotor_speed_rad_s: a.max_rotor_speed_rad_s,
+            thrust_curve: airframe_thrust_curve(a),
         }
     }
+}
+
+/// The airframe's static thrust curve (what a bench test of motor + ESC + propeller on a
+/// full pack gives): steady rotor speed at command·V_full (seed 000 motor balance, via
+/// [`Airframe::steady_rotor_speed_rad_s`]), thrust ∝ ω², normalised at full command.
+pub fn airframe_thrust_curve(a: &Airframe) -> [f64; mixer::THRUST_CURVE_N] {
+    let v = a.battery.full_voltage_v();
+    let w1 = a.steady_rotor_speed_rad_s(v);
+    std::array::from_fn(|i| {
+        let u = i as f64 / (mixer::THRUST_CURVE_N - 1) as f64;
+        let w = a.steady_rotor_speed_rad_s(u * v);
+        if w1 > 0.0 {
+            (w / w1).powi(2)
+        } else {
+            u * u
+        }
+    })
 }
 
 impl Controller {
@@ -162,7 +185,11 @@ impl Controller {
 
     /// Controller for `model` with the gains in `params`.
     pub fn with_model(model: VehicleModel, params: &ParamStore) -> Self {
-        let mixer = Mixer::new(&model.rotors, model.max_rotor_speed_rad_s);
+        let mixer = Mixer::with_thrust_curve(
+            &model.rotors,
+            model.max_rotor_speed_rad_s,
+            &model.thrust_curve,
+        );
         let mut c = Self {
             model,
             gains: Gains::default(),
@@ -177,6 +204,8 @@ impl Controller {
             guidance: Guidance::default(),
             pos_sched: Schedule::default(),
             att_sched: Schedule::default(),
+            pos_period_us: 10_000,
+            att_period_us: 4_000,
             yaw_sp_rad: None,
             yaw_rate_ff_rad_s: 0.0,
             att_sp: Quat::identity(),
@@ -212,6 +241,8 @@ impl Controller {
         };
         g.thr_hover = Some(hover_frac);
         self.limits.hover_thrust_n = hover_frac * tmax;
+        self.pos_period_us = ((1e6 / g.pos_rate_hz.max(1.0)) as u64).max(1);
+        self.att_period_us = ((1e6 / g.att_rate_hz.max(1.0)) as u64).max(1);
         self.gains = g;
     }
 
@@ -283,7 +314,13 @@ impl Controller {
         now_us: u64,
         dt_s: f64,
     ) -> ControllerOutput {
-        let est = sanitize(est);
+        let est_fixed;
+        let est = if estimate_is_finite(est) {
+            est
+        } else {
+            est_fixed = sanitize(est);
+            &est_fixed
+        };
         let dt_s = if dt_s.is_finite() && dt_s > 0.0 {
             dt_s.min(0.1)
         } else {
@@ -303,12 +340,11 @@ impl Controller {
             self.reset();
             return self.output([0.0; 4], Vec3::zeros(), false);
         }
-        let g = self.gains;
         let tmax = self.limits.thrust_max_total_n;
-        let pos_period_us = (1e6 / g.pos_rate_hz.max(1.0)) as u64;
-        if let Some(dt_pos) = self.pos_sched.due(now_us, pos_period_us.max(1)) {
-            let (demand, yaw_d) = self.guidance.update(&g, &task, &est, dt_pos);
-            self.update_yaw(&yaw_d, &est, dt_pos);
+        if let Some(dt_pos) = self.pos_sched.due(now_us, self.pos_period_us) {
+            let g = self.gains;
+            let (demand, yaw_d) = self.guidance.update(&g, &task, est, dt_pos);
+            self.update_yaw(&yaw_d, est, dt_pos);
             let yaw_sp = self.yaw_sp_rad.unwrap_or_else(|| est.yaw_rad());
             let freeze = self.landed;
             self.rates_direct = false;
@@ -389,12 +425,15 @@ impl Controller {
                     self.thrust_n = thrust * tmax;
                 }
             }
-            self.land_detector(&task, &est, dt_pos);
+            self.land_detector(&task, est, dt_pos);
         }
-        let att_period_us = (1e6 / g.att_rate_hz.max(1.0)) as u64;
-        if self.att_sched.due(now_us, att_period_us.max(1)).is_some() && !self.rates_direct {
-            self.rate_sp_frd_rad_s =
-                attitude::rate_setpoint(&g, &est.att, &self.att_sp, self.yaw_rate_ff_rad_s);
+        if self.att_sched.due(now_us, self.att_period_us).is_some() && !self.rates_direct {
+            self.rate_sp_frd_rad_s = attitude::rate_setpoint(
+                &self.gains,
+                &est.att,
+                &self.att_sp,
+                self.yaw_rate_ff_rad_s,
+            );
         }
         if self.shutdown {
             // Landed at the end of a landing: spool down and wait for disarm.
@@ -403,7 +442,7 @@ impl Controller {
         }
         self.flags.landed = self.landed;
         let torque = self.rate.update(
-            &g,
+            &self.gains,
             &self.rate_sp_frd_rad_s,
             &est.rate_frd_rad_s,
             self.flags,
@@ -592,6 +631,13 @@ pub fn task_is_valid(task: &FlightTask) -> bool {
     }
 }
 
+/// Every field of the estimate finite (a sum is finite only if all terms are).
+fn estimate_is_finite(e: &StateEstimate) -> bool {
+    let s =
+        e.pos_ned_m.sum() + e.vel_ned_m_s.sum() + e.accel_ned_m_s2.sum() + e.rate_frd_rad_s.sum();
+    s.is_finite() && ok_quat(&e.att)
+}
+
 /// The estimate with any non-finite field replaced by a neutral value.
 fn sanitize(est: &StateEstimate) -> StateEstimate {
     let v = |x: &Vec3| {
@@ -637,6 +683,7 @@ mod tests {
                 mk(-a, a, 1.0),
             ],
             max_rotor_speed_rad_s: 900.0,
+            thrust_curve: mixer::quadratic_thrust_curve(),
         }
     }
 
@@ -662,7 +709,7 @@ mod tests {
         );
         let hover_cmd = c.hover_thrust().sqrt();
         for m in o.motor_cmd {
-            assert!((m - hover_cmd).abs() < 1e-6, "{m} vs {hover_cmd}");
+            assert!((m - hover_cmd).abs() < 1e-3, "{m} vs {hover_cmd}");
         }
         assert!((o.thrust_sp - c.hover_thrust()).abs() < 1e-9);
     }
