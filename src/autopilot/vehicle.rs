@@ -449,7 +449,9 @@ impl Autopilot {
             FlightMode::Takeoff => {
                 let task = self.nav_update();
                 if self.navigator.takeoff_done() {
-                    self.enter_mode(FlightMode::Hold);
+                    // The navigator already holds at the take-off altitude (AUTO.LOITER);
+                    // re-entering loiter would hold where the climb comes to rest instead.
+                    self.mode = FlightMode::Hold;
                 }
                 task
             }
@@ -497,15 +499,21 @@ impl Autopilot {
                 }
             }
         }
-        // Touchdown: low, not moving vertically, for a while (any airborne state).
-        if self.landed != LandedState::OnGround && self.landed != LandedState::TakingOff
-            || (self.landed == LandedState::TakingOff && !self.armed)
-        {
+        // Touchdown: the controller's land detector (descent commanded, no vertical motion,
+        // thrust well below hover for 0.5 s); or, disarmed, low and still.
+        let airborne = matches!(
+            self.landed,
+            LandedState::InAir | LandedState::Landing | LandedState::TakingOff
+        );
+        if airborne && self.armed && self.controller.landed_detected() {
+            self.landed = LandedState::OnGround;
+            self.landed_at_us = Some(self.now_us);
+            self.touchdown_since_us = None;
+        } else if airborne && !self.armed {
             if height < TOUCHDOWN_HEIGHT_M && vz.abs() < TOUCHDOWN_VZ_M_S {
                 let since = *self.touchdown_since_us.get_or_insert(self.now_us);
                 if self.now_us - since >= TOUCHDOWN_HOLD_US {
                     self.landed = LandedState::OnGround;
-                    self.landed_at_us = Some(self.now_us);
                     self.touchdown_since_us = None;
                 }
             } else {
@@ -513,6 +521,7 @@ impl Autopilot {
             }
         }
         if self.landed != before {
+            self.navigator.set_landed(self.landed == LandedState::OnGround);
             self.events.push(Event::LandedChanged(self.landed));
             if self.landed == LandedState::OnGround {
                 self.text(severity::INFO, "Landing detected".into());

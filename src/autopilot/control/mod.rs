@@ -527,7 +527,7 @@ impl Controller {
         } else {
             let descending =
                 matches!(task, FlightTask::Land { .. }) || self.vel_sp.is_some_and(|v| v.z > 0.0);
-            if descending && speed_z < 0.25 && speed_xy < 0.5 && self.thrust_n < 0.8 * hover {
+            if descending && speed_z < 0.25 && speed_xy < 0.5 && self.thrust_n < 0.5 * hover {
                 self.land_timer_s += dt_s;
             } else {
                 self.land_timer_s = 0.0;

@@ -178,6 +178,9 @@ pub struct Navigator {
     reached_sent: bool,
     /// [m/s] DO_CHANGE_SPEED override of the cruise speed.
     cruise_override_m_s: Option<f64>,
+    /// The caller reports touchdowns ([`Navigator::set_landed`]); the navigator's own
+    /// stillness check is then off.
+    land_detector_external: bool,
     /// Believed to be on the ground (caller's land detector via `set_landed`, and our own
     /// take-offs and landings).
     on_ground: bool,
@@ -206,6 +209,7 @@ impl Navigator {
             leg_from: None,
             reached_sent: false,
             cruise_override_m_s: None,
+            land_detector_external: false,
             on_ground: true,
             touchdown_reported: false,
             still_since_us: None,
@@ -369,6 +373,7 @@ impl Navigator {
     pub fn set_landed(&mut self, landed: bool) {
         self.on_ground = landed;
         self.touchdown_reported = landed;
+        self.land_detector_external = true;
     }
 
     /// True once a landing (Land, RTL, a mission's LAND/RTL item) has touched down.

@@ -224,6 +224,11 @@ impl Navigator {
         if self.touchdown_reported {
             return true;
         }
+        if self.land_detector_external {
+            // The caller's land detector (thrust-based) decides: stillness alone is also
+            // what a hover in a gust lull looks like.
+            return false;
+        }
         if c.vel.norm() > STILL_M_S {
             self.still_since_us = None;
             return false;
