@@ -637,6 +637,7 @@ impl VehicleApi for Autopilot {
                 }
             }
         };
+        self.sync_status();
         self.refuse(result)
     }
 
@@ -665,6 +666,7 @@ impl VehicleApi for Autopilot {
         self.mission = items.clone();
         self.navigator.set_mission(items);
         self.events.push(Event::MissionReplaced { count });
+        self.sync_status();
         Ok(())
     }
 
@@ -675,6 +677,7 @@ impl VehicleApi for Autopilot {
             self.enter_mode(FlightMode::Hold);
         }
         self.events.push(Event::MissionReplaced { count: 0 });
+        self.sync_status();
     }
 
     fn validate_item(&self, item: &MissionItem) -> Result<(), ItemError> {
@@ -691,6 +694,22 @@ impl VehicleApi for Autopilot {
 }
 
 impl Autopilot {
+    /// Bring the snapshot's command-driven fields up to date at once, so a reply built
+    /// right after a command or upload (MISSION_CURRENT, HEARTBEAT) tells the new truth.
+    fn sync_status(&mut self) {
+        let s = &mut self.status;
+        s.armed = self.armed;
+        s.mode = self.mode;
+        s.home = self.home;
+        s.mission_count = self.mission.len() as u16;
+        s.mission_current = self.navigator.current();
+        s.mission_state = if self.mission.is_empty() {
+            MissionState::NoMission
+        } else {
+            self.navigator.mission_state()
+        };
+    }
+
     /// Switch mode after the commander's checks.
     fn switch_mode(&mut self, s: &CommanderState, mode: FlightMode) -> CommandResult {
         let r = commander::check_mode(s, mode);

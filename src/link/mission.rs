@@ -298,6 +298,11 @@ impl MissionProtocol {
             return;
         }
         let expected = u.items.len() as u16;
+        if w.seq < expected {
+            // A duplicate of an item already accepted (the client answered a re-request that
+            // crossed its own reply): ignore it, as PX4 does.
+            return;
+        }
         if w.seq != expected {
             u.seq_errors += 1;
             if u.seq_errors > MAX_SEQ_ERRORS {

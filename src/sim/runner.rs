@@ -55,6 +55,24 @@ pub fn build_vehicles(cfg: &SimConfig) -> Vec<SimVehicle> {
         .collect()
 }
 
+/// Raise the soft limit on open files to the hard limit: every vehicle link is one UDP
+/// socket, so 1,000 vehicles with two links need more than the usual 1,024.
+fn raise_open_file_limit() {
+    #[cfg(unix)]
+    {
+        let mut lim = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
+        // SAFETY: getrlimit/setrlimit only read and write the struct passed by pointer.
+        unsafe {
+            if libc::getrlimit(libc::RLIMIT_NOFILE, &mut lim) == 0 && lim.rlim_cur < lim.rlim_max {
+                lim.rlim_cur = lim.rlim_max;
+                if libc::setrlimit(libc::RLIMIT_NOFILE, &lim) != 0 {
+                    tracing::warn!("could not raise the open-file limit");
+                }
+            }
+        }
+    }
+}
+
 /// Serve MAVLink until `shutdown` is set. Returns an error message if a link cannot open.
 pub fn run(
     cfg: &SimConfig,
@@ -67,6 +85,7 @@ pub fn run(
         .enable_all()
         .build()
         .map_err(|e| format!("cannot start the I/O runtime: {e}"))?;
+    raise_open_file_limit();
     let defaults = cfg.links.is_empty();
     let specs = if defaults {
         default_links()
