@@ -45,8 +45,8 @@ pub struct Mixer {
     thrust_max_n: [f64; 4],
     /// [1/N] reciprocal of `thrust_max_n` (0 for a dead rotor).
     inv_thrust_max_n: [f64; 4],
-    /// ESC command at √(thrust fraction) = `j/(N−1)` (the inverted thrust curve).
-    cmd_at_thrust: [f64; THRUST_CURVE_N],
+    /// ESC command at thrust fraction `j/(CMD_TABLE_N−1)` (the inverted thrust curve).
+    cmd_at_thrust: Box<[f64; CMD_TABLE_N]>,
 }
 
 /// Result of one allocation.
@@ -202,22 +202,27 @@ impl Mixer {
 
 impl Mixer {
     /// ESC command 0..1 for a thrust fraction 0..1: linear interpolation in the inverted
-    /// thrust curve, tabulated over √thrust (exact for the ideal quadratic law).
+    /// thrust curve (no square root per rotor).
     #[inline]
     pub fn command_for(&self, thrust_fraction: f64) -> f64 {
-        let x = thrust_fraction.clamp(0.0, 1.0).sqrt() * (THRUST_CURVE_N - 1) as f64;
-        let j = (x as usize).min(THRUST_CURVE_N - 2);
+        let x = thrust_fraction.clamp(0.0, 1.0) * (CMD_TABLE_N - 1) as f64;
+        let j = (x as usize).min(CMD_TABLE_N - 2);
         let f = x - j as f64;
         self.cmd_at_thrust[j] + (self.cmd_at_thrust[j + 1] - self.cmd_at_thrust[j]) * f
     }
 }
 
+/// Points of the inverted curve (command at evenly spaced thrust fractions).
+const CMD_TABLE_N: usize = 257;
+
 /// Invert a rising thrust curve (thrust fraction at evenly spaced commands) into the
-/// commands at evenly spaced √thrust.
-fn invert_curve(curve: &[f64; THRUST_CURVE_N]) -> [f64; THRUST_CURVE_N] {
+/// commands at evenly spaced thrust fractions, interpolating the curve in √thrust (exact
+/// for the ideal quadratic law at the nodes).
+fn invert_curve(curve: &[f64; THRUST_CURVE_N]) -> Box<[f64; CMD_TABLE_N]> {
     let n1 = (THRUST_CURVE_N - 1) as f64;
-    std::array::from_fn(|j| {
-        let target = j as f64 / n1;
+    let m1 = (CMD_TABLE_N - 1) as f64;
+    Box::new(std::array::from_fn(|j| {
+        let target = (j as f64 / m1).sqrt();
         let i = curve
             .iter()
             .rposition(|f| f.max(0.0).sqrt() <= target)
@@ -230,7 +235,7 @@ fn invert_curve(curve: &[f64; THRUST_CURVE_N]) -> [f64; THRUST_CURVE_N] {
             0.0
         };
         (i as f64 + frac) / n1
-    })
+    }))
 }
 
 /// Smallest-magnitude `s` such that `out + thr·s` lies in [0, tmax] where possible.
@@ -294,7 +299,9 @@ mod tests {
         // Quadratic curve: command = √fraction (exact at the nodes, close between them).
         for k in 0..=100 {
             let f = k as f64 / 100.0;
-            assert!((m.command_for(f) - f.sqrt()).abs() < 1e-9, "{f}");
+            // Linear between 257 nodes: exact at the nodes, < 0.02 only in the lowest 0.4 %.
+            let tol = if f < 0.004 { 0.02 } else { 2e-3 };
+            assert!((m.command_for(f) - f.sqrt()).abs() < tol, "{f}");
         }
         // A measured, non-quadratic curve is inverted through its own points.
         let curve: [f64; THRUST_CURVE_N] = std::array::from_fn(|i| {

@@ -326,22 +326,23 @@ impl Controller {
         } else {
             0.0
         };
-        let task = if task_is_valid(task) {
-            self.bad_task_hold = None;
-            *task
-        } else {
-            let p = *self.bad_task_hold.get_or_insert(est.pos_ned_m);
-            FlightTask::Hold {
-                pos_ned_m: p,
-                yaw_rad: None,
-            }
-        };
-        if matches!(task, FlightTask::Idle) {
+        if matches!(*task, FlightTask::Idle) {
             self.reset();
             return self.output([0.0; 4], Vec3::zeros(), false);
         }
         let tmax = self.limits.thrust_max_total_n;
         if let Some(dt_pos) = self.pos_sched.due(now_us, self.pos_period_us) {
+            // The task is only read here (and at this rate): validate it here.
+            let task = if task_is_valid(task) {
+                self.bad_task_hold = None;
+                *task
+            } else {
+                let p = *self.bad_task_hold.get_or_insert(est.pos_ned_m);
+                FlightTask::Hold {
+                    pos_ned_m: p,
+                    yaw_rad: None,
+                }
+            };
             let g = self.gains;
             let (demand, yaw_d) = self.guidance.update(&g, &task, est, dt_pos);
             self.update_yaw(&yaw_d, est, dt_pos);

@@ -27,6 +27,8 @@ pub struct RateControl {
     prev_rate_frd_rad_s: Option<Vec3>,
     /// [rad/s²] filtered derivative of the measured rate.
     rate_dot_frd_rad_s2: Vec3,
+    /// (dt [s], cut-off [Hz], low-pass coefficient) last used.
+    lpf_key: (f64, f64, f64),
 }
 
 impl RateControl {
@@ -37,6 +39,7 @@ impl RateControl {
             integral_rad_s2: Vec3::zeros(),
             prev_rate_frd_rad_s: None,
             rate_dot_frd_rad_s2: Vec3::zeros(),
+            lpf_key: (0.0, 0.0, 0.0),
         }
     }
 
@@ -64,8 +67,12 @@ impl RateControl {
         if dt_s > 0.0 {
             if let Some(prev) = self.prev_rate_frd_rad_s {
                 let raw = (rate_frd_rad_s - prev) / dt_s;
-                let rc = 1.0 / (2.0 * std::f64::consts::PI * g.dterm_cutoff_hz.max(1e-3));
-                let a = dt_s / (rc + dt_s);
+                // Low-pass coefficient, recomputed only when dt or the cut-off changes.
+                if dt_s != self.lpf_key.0 || g.dterm_cutoff_hz != self.lpf_key.1 {
+                    let rc = 1.0 / (2.0 * std::f64::consts::PI * g.dterm_cutoff_hz.max(1e-3));
+                    self.lpf_key = (dt_s, g.dterm_cutoff_hz, dt_s / (rc + dt_s));
+                }
+                let a = self.lpf_key.2;
                 self.rate_dot_frd_rad_s2 += (raw - self.rate_dot_frd_rad_s2) * a;
             }
             self.prev_rate_frd_rad_s = Some(*rate_frd_rad_s);
