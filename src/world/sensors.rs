@@ -46,8 +46,9 @@ pub struct SensorConfig {
     pub gps_vel_noise_m_s: f64,
     /// Satellites reported with a fix (default 14).
     pub gps_satellites: u8,
-    /// [m] horizontal / vertical accuracy the receiver reports (default 0.3 / 0.5).
+    /// [m] horizontal accuracy the receiver reports with a fix (default 0.3).
     pub gps_eph_m: f64,
+    /// [m] vertical accuracy the receiver reports with a fix (default 0.5).
     pub gps_epv_m: f64,
     /// [Hz] barometer and magnetometer rate (default 50).
     pub baro_rate_hz: f64,
@@ -89,8 +90,9 @@ pub struct GpsSample {
     pub fix: bool,
     /// Satellites used.
     pub satellites: u8,
-    /// [m] reported horizontal / vertical accuracy.
+    /// [m] reported horizontal accuracy (99 without a fix).
     pub eph_m: f64,
+    /// [m] reported vertical accuracy (99 without a fix).
     pub epv_m: f64,
 }
 

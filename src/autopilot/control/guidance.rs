@@ -19,7 +19,12 @@ pub enum YawDemand {
     /// Keep the current heading setpoint.
     Keep,
     /// Turn towards this heading [rad] at up to the given rate [rad/s].
-    Towards { yaw_rad: f64, rate_max_rad_s: f64 },
+    Towards {
+        /// [rad] target heading.
+        yaw_rad: f64,
+        /// [rad/s] slew-rate limit.
+        rate_max_rad_s: f64,
+    },
     /// Turn at this rate [rad/s] (world z, clockwise from above).
     Rate(f64),
 }
@@ -34,15 +39,25 @@ pub enum Demand {
     /// Attitude setpoint [FRD→NED] (its heading is replaced by the yaw setpoint when
     /// `use_yaw_sp`) and collective thrust, fraction 0..1 of maximum.
     AttThrust {
+        /// Attitude (or, with `use_yaw_sp`, the tilt relative to the heading).
         tilt: Quat,
+        /// Collective thrust, fraction 0..1 of maximum.
         thrust: f64,
+        /// Compose `tilt` with the controller's yaw setpoint.
         use_yaw_sp: bool,
     },
     /// Body rates [rad/s] + collective thrust fraction.
-    Rates { rate_frd_rad_s: Vec3, thrust: f64 },
+    Rates {
+        /// [rad/s] body-rate setpoint, FRD.
+        rate_frd_rad_s: Vec3,
+        /// Collective thrust, fraction 0..1 of maximum.
+        thrust: f64,
+    },
     /// Tilt from the sticks (roll/pitch only) with the vertical axis under velocity control.
     TiltVertical {
+        /// Tilt relative to the heading (roll/pitch only).
         tilt: Quat,
+        /// Vertical setpoint (its horizontal parts are ignored).
         vertical: PosVelSetpoint,
     },
 }

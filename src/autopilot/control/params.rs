@@ -136,8 +136,9 @@ pub struct Gains {
     pub man_yaw_max_rad_s: f64,
     /// Hover thrust fraction override; `None` = derive from mass.
     pub thr_hover: Option<f64>,
-    /// Collective thrust limits, fraction of maximum.
+    /// Minimum collective thrust in flight, fraction of maximum.
     pub thr_min: f64,
+    /// Maximum collective thrust, fraction of maximum.
     pub thr_max: f64,
     /// [m/s] take-off climb rate.
     pub tko_speed_m_s: f64,

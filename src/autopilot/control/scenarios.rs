@@ -42,6 +42,7 @@ pub struct TraceRow {
 /// A recorded run.
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
+    /// The recorded instants, in time order.
     pub rows: Vec<TraceRow>,
 }
 
