@@ -521,7 +521,8 @@ impl Autopilot {
             }
         }
         if self.landed != before {
-            self.navigator.set_landed(self.landed == LandedState::OnGround);
+            self.navigator
+                .set_landed(self.landed == LandedState::OnGround);
             self.events.push(Event::LandedChanged(self.landed));
             if self.landed == LandedState::OnGround {
                 self.text(severity::INFO, "Landing detected".into());

@@ -165,7 +165,10 @@ pub fn fly(
                     let along = (to - from).norm();
                     if along > 20.0 && (pos - from).norm() > 10.0 && (pos - to).norm() > 10.0 {
                         let t = ((pos - from).dot(&(to - from)) / (along * along)).clamp(0.0, 1.0);
-                        let (a0, a1) = (home_frame.to_geo(&from).alt_amsl_m, home_frame.to_geo(&to).alt_amsl_m);
+                        let (a0, a1) = (
+                            home_frame.to_geo(&from).alt_amsl_m,
+                            home_frame.to_geo(&to).alt_amsl_m,
+                        );
                         let alt = home_frame.to_geo(&pos).alt_amsl_m;
                         max_alt_err = max_alt_err.max((alt - (a0 + t * (a1 - a0))).abs());
                     }
@@ -187,7 +190,8 @@ pub fn fly(
                         waypoint_miss_m.push(closest.unwrap_or(f64::NAN));
                         prev_leg = last_target.map(|from| (from, t));
                         last_target = Some(t);
-                    } else if let Some(it) = items.get(usize::from(seq)).filter(|i| i.command == 22) {
+                    } else if let Some(it) = items.get(usize::from(seq)).filter(|i| i.command == 22)
+                    {
                         // Take-off: the polyline starts at the take-off altitude above the
                         // point where the vehicle climbed.
                         let z = match (it.alt_m, v.autopilot.status().home) {

@@ -60,7 +60,10 @@ pub fn build_vehicles(cfg: &SimConfig) -> Vec<SimVehicle> {
 fn raise_open_file_limit() {
     #[cfg(unix)]
     {
-        let mut lim = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
+        let mut lim = libc::rlimit {
+            rlim_cur: 0,
+            rlim_max: 0,
+        };
         // SAFETY: getrlimit/setrlimit only read and write the struct passed by pointer.
         unsafe {
             if libc::getrlimit(libc::RLIMIT_NOFILE, &mut lim) == 0 && lim.rlim_cur < lim.rlim_max {

@@ -279,6 +279,9 @@ class MavClient:
 
     def collect(self, sim_s: float, types=None) -> list:
         """All messages (of `types`, or all) received during the next `sim_s` sim seconds."""
+        # Refresh the simulated clock first: messages read by pymavlink directly (e.g. its
+        # own wait_heartbeat) did not update it, and a stale start would shorten the window.
+        self._pump(self.wall(0.2))
         start = self.sim_ms
         out = []
         deadline = time.monotonic() + self.wall(sim_s)
