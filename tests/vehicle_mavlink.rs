@@ -1,0 +1,247 @@
+//! The real vehicle (plant + sensors + autopilot) behind its real MAVLink link, driven over
+//! UDP on 127.0.0.1 by the `mavlink` crate as a ground station: arm, take off, upload and
+//! fly a mission watching MISSION_CURRENT / MISSION_ITEM_REACHED, return and land. The
+//! simulation is stepped by the test itself (unpaced), so it runs far faster than real time
+//! and is the same on every run.
+
+#[path = "link_fake.rs"]
+mod fake;
+
+use fake::{cmd_long, Gcs, Rx};
+use mavlink::dialects::common::*;
+use quadsitl::autopilot::status::LandedState;
+use quadsitl::link::{LinkConfig, LinkSpec, VehicleLink};
+use quadsitl::sim::config::SimConfig;
+use quadsitl::sim::runner::build_vehicles;
+use quadsitl::sim::vehicle::SimVehicle;
+use quadsitl::world::Airframe;
+
+struct Bench {
+    _rt: tokio::runtime::Runtime,
+    v: SimVehicle,
+    gcs: Gcs,
+    now_us: u64,
+    rx: Vec<Rx>,
+}
+
+impl Bench {
+    fn new() -> Self {
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(1)
+            .enable_all()
+            .build()
+            .unwrap();
+        let mut gcs = Gcs::new(255, 190, None);
+        let cfg = SimConfig::new(Airframe::x650());
+        let mut v = build_vehicles(&cfg).remove(0);
+        let lc = LinkConfig {
+            sysid: 1,
+            links: vec![LinkSpec::UdpOut(gcs.addr())],
+        };
+        v.link = Some(VehicleLink::open(&lc, rt.handle()).unwrap());
+        let mut b = Self {
+            _rt: rt,
+            v,
+            gcs,
+            now_us: 0,
+            rx: Vec::new(),
+        };
+        // The vehicle speaks first (udpout); its first heartbeat teaches the GCS its address.
+        b.run_until(5.0, |b| b.gcs.target.is_some());
+        b
+    }
+
+    /// Step `sim_s` simulated seconds, collecting what the GCS receives.
+    fn run(&mut self, sim_s: f64) {
+        let steps = (sim_s * 1000.0).round() as u64;
+        for _ in 0..steps {
+            self.v.step(self.now_us, 0.001);
+            self.now_us += 1000;
+            self.gcs.drain(self.now_us);
+        }
+        self.rx.extend(self.gcs.take());
+    }
+
+    /// Step until `done` holds, at most `limit_s` simulated seconds; panics on timeout.
+    fn run_until(&mut self, limit_s: f64, done: impl Fn(&Self) -> bool) {
+        let start = self.now_us;
+        while !done(self) {
+            assert!((self.now_us - start) as f64 * 1e-6 < limit_s, "condition not met within {limit_s} s: {:?} mode {:?} landed {:?} armed {} nav {:?} cur {} texts {:?}", self.v.link.as_ref().map(|l| l.stats()), self.v.autopilot.mode(), self.v.autopilot.landed(), self.v.autopilot.armed(), self.v.autopilot.navigator().mission_state(), self.v.autopilot.navigator().current(), fake::texts(&self.rx));
+            self.run(0.01);
+        }
+    }
+
+    /// Send, give the I/O task a moment to queue it, then step 50 ms.
+    fn send(&mut self, msg: &MavMessage) {
+        self.gcs.send(msg);
+        std::thread::sleep(std::time::Duration::from_millis(3));
+        self.run(0.05);
+    }
+
+    fn ack(&mut self, cmd: MavCmd) -> MavResult {
+        let pos = self
+            .rx
+            .iter()
+            .rposition(|r| matches!(&r.msg, MavMessage::COMMAND_ACK(a) if a.command == cmd));
+        match pos.map(|i| self.rx.remove(i).msg) {
+            Some(MavMessage::COMMAND_ACK(a)) => a.result,
+            _ => panic!("no COMMAND_ACK for {cmd:?}"),
+        }
+    }
+
+    fn relative_alt_m(&self) -> Option<f64> {
+        self.rx.iter().rev().find_map(|r| match &r.msg {
+            MavMessage::GLOBAL_POSITION_INT(g) => Some(f64::from(g.relative_alt) / 1000.0),
+            _ => None,
+        })
+    }
+
+    fn home(&self) -> (i32, i32) {
+        self.rx
+            .iter()
+            .rev()
+            .find_map(|r| match &r.msg {
+                MavMessage::HOME_POSITION(h) => Some((h.latitude, h.longitude)),
+                _ => None,
+            })
+            .expect("HOME_POSITION streamed")
+    }
+}
+
+fn item(seq: u16, command: MavCmd, lat_e7: i32, lon_e7: i32, alt_m: f32) -> MavMessage {
+    MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+        target_system: 1,
+        target_component: 1,
+        seq,
+        frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        command,
+        autocontinue: 1,
+        x: lat_e7,
+        y: lon_e7,
+        z: alt_m,
+        param1: 0.0,
+        param2: f32::NAN,
+        param3: 0.0,
+        param4: f32::NAN,
+        ..Default::default()
+    })
+}
+
+#[test]
+fn a_ground_station_flies_a_mission_over_udp() {
+    let mut b = Bench::new();
+    b.run(1.0);
+    let (lat, lon) = b.home();
+
+    // Arm and take off to MIS_TAKEOFF_ALT (NaN altitude = the parameter).
+    b.send(&cmd_long(
+        1,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        0,
+    ));
+    assert_eq!(
+        b.ack(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    let nan = f32::NAN;
+    b.send(&cmd_long(
+        1,
+        MavCmd::MAV_CMD_NAV_TAKEOFF,
+        [nan, nan, nan, nan, nan, nan, nan],
+        0,
+    ));
+    assert_eq!(
+        b.ack(MavCmd::MAV_CMD_NAV_TAKEOFF),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    b.run(8.0);
+    let alt = b.relative_alt_m().unwrap();
+    assert!(
+        (alt - 2.5).abs() < 0.3,
+        "takeoff altitude {alt} m, MIS_TAKEOFF_ALT is 2.5 m"
+    );
+
+    // Upload three waypoints 40 m apart (1e-7 deg ≈ 1.1 cm) and an RTL.
+    let d = 3_600; // ≈ 40 m of latitude
+    let items = [
+        item(0, MavCmd::MAV_CMD_NAV_WAYPOINT, lat + d, lon, 15.0),
+        item(1, MavCmd::MAV_CMD_NAV_WAYPOINT, lat + d, lon + 2 * d, 15.0),
+        item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, lat, lon + 2 * d, 15.0),
+        item(3, MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0.0),
+    ];
+    b.send(&MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+        target_system: 1,
+        target_component: 1,
+        count: items.len() as u16,
+        ..Default::default()
+    }));
+    for expect in 0..items.len() as u16 {
+        let asked =
+            b.rx.iter()
+                .any(|r| matches!(&r.msg, MavMessage::MISSION_REQUEST_INT(q) if q.seq == expect));
+        assert!(asked, "vehicle did not request item {expect}");
+        b.rx.clear();
+        b.send(&items[usize::from(expect)]);
+    }
+    let acked = b.rx.iter().any(|r| {
+        matches!(&r.msg, MavMessage::MISSION_ACK(a) if a.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED)
+    });
+    assert!(acked, "upload not acknowledged");
+
+    // Start: MISSION_START; watch every item reached, in order, and MISSION_CURRENT move on.
+    b.rx.clear();
+    b.send(&cmd_long(1, MavCmd::MAV_CMD_MISSION_START, [0.0; 7], 0));
+    assert_eq!(
+        b.ack(MavCmd::MAV_CMD_MISSION_START),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    b.run_until(300.0, |b| {
+        b.v.autopilot.landed() == LandedState::OnGround && !b.v.autopilot.armed()
+    });
+    let reached: Vec<u16> =
+        b.rx.iter()
+            .filter_map(|r| match &r.msg {
+                MavMessage::MISSION_ITEM_REACHED(m) => Some(m.seq),
+                _ => None,
+            })
+            .collect();
+    assert_eq!(reached, vec![0, 1, 2, 3]);
+    let currents: Vec<u16> =
+        b.rx.iter()
+            .filter_map(|r| match &r.msg {
+                MavMessage::MISSION_CURRENT(m) => Some(m.seq),
+                _ => None,
+            })
+            .collect();
+    assert!(
+        currents.windows(2).all(|w| w[0] <= w[1]),
+        "MISSION_CURRENT went backwards: {currents:?}"
+    );
+    // Landed at home: the last GLOBAL_POSITION_INT is within 0.5 m of home.
+    let last =
+        b.rx.iter()
+            .rev()
+            .find_map(|r| match &r.msg {
+                MavMessage::GLOBAL_POSITION_INT(g) => Some((g.lat, g.lon, g.relative_alt)),
+                _ => None,
+            })
+            .unwrap();
+    let dn = f64::from(last.0 - lat) * 0.0111;
+    let de = f64::from(last.1 - lon) * 0.0111 * 44.29f64.to_radians().cos();
+    assert!(dn.hypot(de) < 0.5, "landed {:.2} m from home", dn.hypot(de));
+    assert!(
+        last.2.abs() < 300,
+        "relative altitude {} mm on the ground",
+        last.2
+    );
+    // The armed bit of the next heartbeat is clear (auto-disarm after landing).
+    b.run(1.5);
+    let hb = b.rx.iter().rev().find_map(|r| match &r.msg {
+        MavMessage::HEARTBEAT(h) => Some(h.base_mode),
+        _ => None,
+    });
+    assert!(!hb
+        .unwrap()
+        .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
+}
