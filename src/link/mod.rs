@@ -17,7 +17,7 @@
 //! messages), `serve_command` (COMMAND_* answers), `frame` (byte framing), `transport`
 //! (sockets, peers), `modes` (PX4 custom modes), `commands`, `mission`, `param`,
 //! `setpoint` (inbound translation), `streams` (scheduler), `telemetry` (outbound
-//! encoders), `flat_earth` (temporary geodesy).
+//! encoders).
 
 // MAVLink marks legacy messages (MISSION_ITEM, SET_MODE, REQUEST_DATA_STREAM, ...) as
 // deprecated; serving them is the point, for the old clients that still send them.
@@ -25,7 +25,6 @@
 
 mod commands;
 mod dispatch;
-mod flat_earth;
 mod frame;
 mod mission;
 mod modes;

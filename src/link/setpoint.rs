@@ -83,13 +83,18 @@ pub fn global_int(m: &SET_POSITION_TARGET_GLOBAL_INT_DATA, s: &VehicleStatus) ->
         (Some(h), true) => {
             let lat = f64::from(m.lat_int) * 1e-7;
             let lon = f64::from(m.lon_int) * 1e-7;
-            let (n, e) = super::flat_earth::north_east_m(h.lat_deg, h.lon_deg, lat, lon);
-            let d = if relative {
-                -f64::from(m.alt)
+            let alt_amsl_m = if relative {
+                h.alt_amsl_m + f64::from(m.alt)
             } else {
-                h.alt_amsl_m - f64::from(m.alt)
+                f64::from(m.alt)
             };
-            Some(Vec3::new(n, e, d))
+            // The one place for geodesy: WGS84 → local NED about home.
+            let frame = crate::geo::LocalFrame::new(h);
+            Some(frame.to_ned(&crate::geo::GeoPoint {
+                lat_deg: lat,
+                lon_deg: lon,
+                alt_amsl_m,
+            }))
         }
         _ => None,
     };
