@@ -512,8 +512,10 @@ fn offboard_and_manual_setpoints() {
     match h.veh.setpoints.last() {
         Some(Setpoint::Trajectory(t)) => {
             let p = t.pos_ned_m.unwrap();
+            // WGS84: 0.001° of latitude at 45° is 111.13 m of meridian arc; the local
+            // NED z of a point 10 m above home there lies 1 mm lower (Earth's curvature).
             assert!(
-                (p.x - 111.3).abs() < 0.2 && p.y.abs() < 1e-6 && (p.z + 10.0).abs() < 1e-6,
+                (p.x - 111.13).abs() < 0.01 && p.y.abs() < 1e-6 && (p.z + 10.0).abs() < 2e-3,
                 "{p:?}"
             );
         }
