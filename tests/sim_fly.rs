@@ -108,3 +108,33 @@ fn fly_refuses_a_missing_file_with_its_name() {
     assert_eq!(code, 2);
     assert!(err.contains("/nonexistent/mission.plan"), "{err}");
 }
+
+#[test]
+fn a_critical_battery_turns_the_vehicle_home_and_an_emergency_lands_it() {
+    // The x650 with a pack far too small for the lake survey: at BAT_CRIT_THR the failsafe
+    // (COM_LOW_BAT_ACT = 3, return) turns it home; 3.5 km out the pack cannot bring it
+    // back, so at BAT_EMERGEN_THR it lands where it is — softly, not a crash.
+    let dir = std::env::temp_dir().join(format!("quadsitl-bat-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let toml = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("airframes/x650.toml"),
+    )
+    .unwrap();
+    let small = toml.replace("capacity_mah = 6000.0", "capacity_mah = 1500.0");
+    assert_ne!(small, toml, "capacity line not found in x650.toml");
+    let af = dir.join("x650_small.toml");
+    std::fs::write(&af, small).unwrap();
+    let m = mission("garasi_lake.waypoints");
+    let (code, r, err) = fly(&[m.to_str().unwrap(), "--airframe", af.to_str().unwrap()]);
+    assert_eq!(code, 1, "{r}\n{err}");
+    assert_eq!(r["completed"], false);
+    assert_eq!(r["crashed"], false, "{r}");
+    assert_eq!(r["landed"], true, "{r}");
+    let why = r["failure"].as_str().unwrap();
+    assert!(
+        why.contains("Critical battery") && why.contains("ReturnToLaunch"),
+        "{why}"
+    );
+    assert!(why.contains("Emergency battery"), "{why}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

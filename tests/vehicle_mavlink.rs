@@ -4,6 +4,9 @@
 //! simulation is stepped by the test itself (unpaced), so it runs far faster than real time
 //! and is the same on every run.
 
+// MISSION_ITEM_INT with GLOBAL_RELATIVE_ALT_INT is what pymavlink and MAVSDK still send.
+#![allow(deprecated)]
+
 #[path = "link_fake.rs"]
 mod fake;
 
@@ -31,7 +34,7 @@ impl Bench {
             .enable_all()
             .build()
             .unwrap();
-        let mut gcs = Gcs::new(255, 190, None);
+        let gcs = Gcs::new(255, 190, None);
         let cfg = SimConfig::new(Airframe::x650());
         let mut v = build_vehicles(&cfg).remove(0);
         let lc = LinkConfig {

@@ -57,7 +57,66 @@ pub const PARAMS: &[ParamDef] = &[
         unit: "",
         description: "Allow arming without a GPS fix (1) or not (0)",
     },
+    ParamDef {
+        name: "BAT_LOW_THR",
+        kind: ParamKind::Float,
+        default: 0.15,
+        min: 0.12,
+        max: 0.5,
+        unit: "",
+        description: "Low battery: remaining charge (0..1) below which a warning is sent",
+    },
+    ParamDef {
+        name: "BAT_CRIT_THR",
+        kind: ParamKind::Float,
+        default: 0.07,
+        min: 0.05,
+        max: 0.25,
+        unit: "",
+        description: "Critical battery: remaining charge (0..1) that triggers COM_LOW_BAT_ACT",
+    },
+    ParamDef {
+        name: "BAT_EMERGEN_THR",
+        kind: ParamKind::Float,
+        default: 0.05,
+        min: 0.03,
+        max: 0.1,
+        unit: "",
+        description: "Emergency battery: remaining charge (0..1) below which the vehicle lands",
+    },
+    ParamDef {
+        name: "COM_LOW_BAT_ACT",
+        kind: ParamKind::Int,
+        default: 3.0,
+        min: 0.0,
+        max: 3.0,
+        unit: "",
+        description:
+            "Action at critical battery: 0 warning, 2 land, 3 return (emergency always lands)",
+    },
 ];
+
+/// Battery state as the failsafe sees it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum BatteryLevel {
+    Ok,
+    Low,
+    Critical,
+    Emergency,
+}
+
+/// Classify the remaining charge (0..1) against BAT_LOW_THR / BAT_CRIT_THR / BAT_EMERGEN_THR.
+pub fn battery_level(remaining: f64, low: f64, critical: f64, emergency: f64) -> BatteryLevel {
+    if remaining < emergency {
+        BatteryLevel::Emergency
+    } else if remaining < critical {
+        BatteryLevel::Critical
+    } else if remaining < low {
+        BatteryLevel::Low
+    } else {
+        BatteryLevel::Ok
+    }
+}
 
 /// The commander's view of the vehicle when it decides on a request.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -280,6 +339,21 @@ mod tests {
             check_mode(&ready(), FlightMode::Takeoff),
             CommandResult::Denied(_)
         ));
+    }
+
+    #[test]
+    fn battery_levels() {
+        assert_eq!(battery_level(0.5, 0.15, 0.07, 0.05), BatteryLevel::Ok);
+        assert_eq!(battery_level(0.10, 0.15, 0.07, 0.05), BatteryLevel::Low);
+        assert_eq!(
+            battery_level(0.06, 0.15, 0.07, 0.05),
+            BatteryLevel::Critical
+        );
+        assert_eq!(
+            battery_level(0.01, 0.15, 0.07, 0.05),
+            BatteryLevel::Emergency
+        );
+        assert!(BatteryLevel::Critical > BatteryLevel::Low);
     }
 
     #[test]

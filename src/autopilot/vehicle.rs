@@ -76,6 +76,8 @@ pub struct Autopilot {
     /// The navigator's latest task and when it is due again [µs].
     nav_task: FlightTask,
     next_nav_us: u64,
+    /// Worst battery level announced so far.
+    battery_level: commander::BatteryLevel,
 }
 
 impl Autopilot {
@@ -123,7 +125,7 @@ impl Autopilot {
             navigator,
             mission: Vec::new(),
             frame,
-            nav_frame: frame.clone(),
+            nav_frame: frame,
             home_offset_ned_m: Vec3::zeros(),
             home: None,
             armed: false,
@@ -144,6 +146,7 @@ impl Autopilot {
             last_task: FlightTask::Idle,
             nav_task: FlightTask::Idle,
             next_nav_us: 0,
+            battery_level: commander::BatteryLevel::Ok,
         }
     }
 
@@ -166,12 +169,81 @@ impl Autopilot {
         if self.home.is_none() && self.est.gps_fix {
             self.set_home(self.frame.to_geo(&self.est.pos_ned_m));
         }
+        self.battery_failsafe();
         let task = self.choose_task();
         self.update_landed(&task);
         self.last_task = task;
         let out = self.controller.update(&task, &self.est, now_us, dt_s);
         self.motor_cmd = if self.armed { out.motor_cmd } else { [0.0; 4] };
         self.motor_cmd
+    }
+
+    /// Battery failsafe (PX4 semantics): warn at BAT_LOW_THR, act per COM_LOW_BAT_ACT at
+    /// BAT_CRIT_THR, land at BAT_EMERGEN_THR; each level is announced once.
+    fn battery_failsafe(&mut self) {
+        use commander::BatteryLevel;
+        if self.battery.cells == 0 {
+            return; // no power monitor reading yet
+        }
+        let level = commander::battery_level(
+            self.battery.remaining,
+            self.params.get("BAT_LOW_THR"),
+            self.params.get("BAT_CRIT_THR"),
+            self.params.get("BAT_EMERGEN_THR"),
+        );
+        if level <= self.battery_level {
+            return;
+        }
+        self.battery_level = level;
+        let pct = self.battery.remaining * 100.0;
+        let flying = self.armed && self.landed != LandedState::OnGround;
+        match level {
+            BatteryLevel::Ok => {}
+            BatteryLevel::Low => self.text(
+                severity::WARNING,
+                format!("Low battery: {pct:.0}% remaining"),
+            ),
+            BatteryLevel::Critical => {
+                let act = self.params.get("COM_LOW_BAT_ACT") as i64;
+                let mode = match act {
+                    3 if self.home.is_some() => Some(FlightMode::ReturnToLaunch),
+                    2 | 3 => Some(FlightMode::Land),
+                    _ => None,
+                };
+                match mode {
+                    Some(m) if flying && !matches!(self.mode, FlightMode::Land) => {
+                        self.text(
+                            severity::CRITICAL,
+                            format!("Critical battery: {pct:.0}% remaining, {m:?}"),
+                        );
+                        self.force_mode(m);
+                    }
+                    _ => self.text(
+                        severity::CRITICAL,
+                        format!("Critical battery: {pct:.0}% remaining"),
+                    ),
+                }
+            }
+            BatteryLevel::Emergency => {
+                self.text(
+                    severity::CRITICAL,
+                    format!("Emergency battery: {pct:.0}% remaining, landing"),
+                );
+                if flying {
+                    self.force_mode(FlightMode::Land);
+                }
+            }
+        }
+    }
+
+    /// Enter a failsafe mode without the commander's request checks.
+    fn force_mode(&mut self, mode: FlightMode) {
+        if mode == FlightMode::Land {
+            self.nav_set_mode(NavMode::Land { at: None });
+            self.mode = FlightMode::Land;
+        } else {
+            self.enter_mode(mode);
+        }
     }
 
     /// The plant reports a crash (an impact the airframe does not survive).
@@ -478,12 +550,13 @@ impl Autopilot {
                 }
             }
             LandedState::TakingOff => {
-                if height > LIFTOFF_HEIGHT_M && !matches!(self.mode, FlightMode::Takeoff) {
-                    self.landed = LandedState::InAir;
-                } else if self.mode == FlightMode::Takeoff && self.navigator.takeoff_done() {
-                    self.landed = LandedState::InAir;
-                } else if height > 2.0 * LIFTOFF_HEIGHT_M
-                    && !matches!(task, FlightTask::Takeoff { .. })
+                // Airborne once clear of the ground outside a take-off, when the take-off
+                // is done, or once well clear and no longer climbing out.
+                let in_takeoff = self.mode == FlightMode::Takeoff;
+                if (height > LIFTOFF_HEIGHT_M && !in_takeoff)
+                    || (in_takeoff && self.navigator.takeoff_done())
+                    || (height > 2.0 * LIFTOFF_HEIGHT_M
+                        && !matches!(task, FlightTask::Takeoff { .. }))
                 {
                     self.landed = LandedState::InAir;
                 }

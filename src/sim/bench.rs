@@ -85,7 +85,7 @@ fn run_steps(
         let now = clock.now_us();
         for v in vehicles.iter_mut() {
             v.step(now, dt);
-            if takeoff && now % 100_000 == 0 && !v.autopilot.armed() {
+            if takeoff && now.is_multiple_of(100_000) && !v.autopilot.armed() {
                 v.refresh_status();
                 if v.autopilot.status().armable {
                     let _ = v.autopilot.command(Command::Arm { force: false });

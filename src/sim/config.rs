@@ -76,10 +76,9 @@ impl SimConfig {
             seed: self
                 .seed
                 .wrapping_add(u64::from(i).wrapping_mul(0x9E37_79B9_7F4A_7C15)),
-            wind: self.wind.clone(),
+            wind: self.wind,
             ground: true,
             home_alt_amsl_m: self.home.alt_amsl_m,
-            ..PlantConfig::default()
         }
     }
 }

@@ -107,6 +107,8 @@ pub fn fly(
     let mut mission_done = false;
     let mut next_log_us = 0;
     let mut targets: Vec<Option<Vec3>> = Vec::new();
+    // Critical STATUSTEXTs (failsafes), for the failure reason.
+    let mut critical: Vec<String> = Vec::new();
     // Planned polyline bookkeeping: the target of the item being flown to, of the last
     // positional item reached, and the leg between the two before.
     let mut current_target: Option<Vec3> = None;
@@ -161,7 +163,7 @@ pub fn fly(
                 n_xt += 1;
                 // Altitude AMSL against the plan's, while cruising (10 m clear of either end),
                 // every 20 ms.
-                if let (Some(from), true) = (last_target, now % 20_000 == 0) {
+                if let (Some(from), true) = (last_target, now.is_multiple_of(20_000)) {
                     let along = (to - from).norm();
                     if along > 20.0 && (pos - from).norm() > 10.0 && (pos - to).norm() > 10.0 {
                         let t = ((pos - from).dot(&(to - from)) / (along * along)).clamp(0.0, 1.0);
@@ -212,11 +214,16 @@ pub fn fly(
                     current_target = targets.get(usize::from(seq)).copied().flatten();
                 }
                 Event::MissionStateChanged(MissionState::Complete) => mission_done = true,
-                Event::Text { text, .. } => tracing::debug!(target: "fly", "{text}"),
+                Event::Text { severity, text } => {
+                    tracing::debug!(target: "fly", "{text}");
+                    if severity <= crate::autopilot::vehicle::severity::CRITICAL {
+                        critical.push(text);
+                    }
+                }
                 _ => {}
             }
         }
-        if phase == Phase::WaitArmable && now % 20_000 == 0 {
+        if phase == Phase::WaitArmable && now.is_multiple_of(20_000) {
             v.refresh_status();
             if v.autopilot.status().armable {
                 // Home is known now: the items' local positions can be fixed.
@@ -255,6 +262,18 @@ pub fn fly(
                 }
             }
             Phase::Mission => {
+                if !v.autopilot.armed() && !mission_done {
+                    // Disarmed before the end: a failsafe landed it (or it never lifted off).
+                    failure = Some(if critical.is_empty() {
+                        "disarmed before the mission completed".to_string()
+                    } else {
+                        format!(
+                            "disarmed before the mission completed: {}",
+                            critical.join("; ")
+                        )
+                    });
+                    break;
+                }
                 if mission_done || v.autopilot.navigator().mission_state() == MissionState::Complete
                 {
                     mission_done = true;
