@@ -85,7 +85,8 @@ impl Autopilot {
     pub fn new(airframe: &Airframe, origin: GeoPoint) -> Self {
         let params = ParamStore::default();
         let controller = Controller::new(airframe, &params);
-        let navigator = Navigator::new(&params);
+        let mut navigator = Navigator::new(&params);
+        navigator.set_external_land_detector(true);
         let frame = LocalFrame::new(origin);
         let battery = BatteryReport {
             voltage_v: 0.0,

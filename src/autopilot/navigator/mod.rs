@@ -373,7 +373,13 @@ impl Navigator {
     pub fn set_landed(&mut self, landed: bool) {
         self.on_ground = landed;
         self.touchdown_reported = landed;
-        self.land_detector_external = true;
+    }
+
+    /// Touchdowns come only from [`Navigator::set_landed`] (the commander's thrust-based
+    /// land detector) when `on`; otherwise the navigator also counts a still vehicle that
+    /// has descended as landed (enough for a kinematic stand-in, fooled by gust lulls).
+    pub fn set_external_land_detector(&mut self, on: bool) {
+        self.land_detector_external = on;
     }
 
     /// True once a landing (Land, RTL, a mission's LAND/RTL item) has touched down.
