@@ -147,6 +147,16 @@ struct BenchArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// Measure COMMAND_LONG → COMMAND_ACK latency over UDP loopback against a running
+    /// simulation (all vehicles paced at --speedup, vehicle 0 commanded) instead.
+    #[arg(long)]
+    latency: bool,
+    /// Commands to time with --latency.
+    #[arg(long, default_value_t = 1000)]
+    samples: u32,
+    /// Speedup of the simulation under --latency.
+    #[arg(long, default_value_t = 1.0)]
+    speedup: f64,
 }
 
 /// Parse arguments, set up tracing, run the subcommand.
@@ -517,6 +527,31 @@ fn cmd_bench(a: BenchArgs) -> ExitCode {
     }
     let mut cfg = quadsitl::sim::config::SimConfig::new(airframe);
     cfg.vehicles = a.vehicles;
+    if a.latency {
+        if !(a.speedup.is_finite() && a.speedup >= 0.0) || a.samples == 0 {
+            return fail("--latency needs --speedup >= 0 and --samples >= 1");
+        }
+        cfg.speedup = a.speedup;
+        let r = match quadsitl::sim::bench::ack_latency(&cfg, a.samples) {
+            Ok(r) => r,
+            Err(e) => return fail(e),
+        };
+        if a.json {
+            match serde_json::to_string_pretty(&r) {
+                Ok(s) => println!("{s}"),
+                Err(e) => return fail(e),
+            }
+        } else {
+            println!("vehicles             {}", r.vehicles);
+            println!("speedup              {}", r.speedup);
+            println!("commands             {} ({} lost)", r.samples, r.lost);
+            println!(
+                "ACK latency µs       p50 {:.0}  p90 {:.0}  p99 {:.0}  max {:.0}  mean {:.0}",
+                r.p50_us, r.p90_us, r.p99_us, r.max_us, r.mean_us
+            );
+        }
+        return ExitCode::SUCCESS;
+    }
     let r = quadsitl::sim::bench::bench(&cfg, a.seconds);
     if a.json {
         match serde_json::to_string_pretty(&r) {

@@ -30,6 +30,7 @@ mod frame;
 mod mission;
 mod modes;
 mod param;
+pub mod probe;
 mod serve_command;
 mod setpoint;
 mod streams;

@@ -7,7 +7,7 @@
 //! it to become readable and queues what arrives.
 
 use std::net::{SocketAddr, UdpSocket};
-use std::sync::{mpsc, Arc};
+use std::sync::{mpsc, Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::MavMessage;
@@ -31,6 +31,7 @@ fn spawn_receiver(
     chan: usize,
     socket: Arc<UdpSocket>,
     tx: mpsc::Sender<Datagram>,
+    waker: Waker,
 ) -> std::io::Result<tokio::task::JoinHandle<()>> {
     let fd = tokio::io::unix::AsyncFd::with_interest(socket, tokio::io::Interest::READABLE)?;
     Ok(rt.spawn(async move {
@@ -54,10 +55,11 @@ fn spawn_receiver(
                     }
                     // ICMP errors and the like: keep listening.
                     Ok(Err(_)) => {}
-                    // Drained: wait for readiness again.
+                    // Drained: wake the simulation thread, wait for readiness again.
                     Err(_would_block) => break,
                 }
             }
+            wake(&waker);
         }
     }))
 }
@@ -69,6 +71,7 @@ fn spawn_receiver(
     chan: usize,
     socket: Arc<UdpSocket>,
     tx: mpsc::Sender<Datagram>,
+    waker: Waker,
 ) -> std::io::Result<tokio::task::JoinHandle<()>> {
     let recv = tokio::net::UdpSocket::from_std(socket.try_clone()?)?;
     Ok(rt.spawn(async move {
@@ -85,11 +88,22 @@ fn spawn_receiver(
                     if tx.send(d).is_err() {
                         return;
                     }
+                    wake(&waker);
                 }
                 Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
             }
         }
     }))
+}
+
+/// The thread to unpark when a datagram has been queued (set once, by the simulation
+/// thread that owns the link, see [`Transport::set_waker`]).
+type Waker = Arc<OnceLock<std::thread::Thread>>;
+
+fn wake(waker: &Waker) {
+    if let Some(t) = waker.get() {
+        t.unpark();
+    }
 }
 
 /// One datagram received on socket `chan`.
@@ -146,6 +160,9 @@ pub struct Transport {
     pub sysid: u8,
     pub channels: Vec<Channel>,
     rx: mpsc::Receiver<Datagram>,
+    /// A datagram taken off `rx` by [`Transport::has_pending`], handed out next.
+    peeked: Option<Datagram>,
+    waker: Waker,
     tasks: Vec<tokio::task::JoinHandle<()>>,
     pub stats: TxStats,
 }
@@ -166,6 +183,7 @@ impl Transport {
         rt: &tokio::runtime::Handle,
     ) -> std::io::Result<Self> {
         let (tx, rx) = mpsc::channel();
+        let waker: Waker = Arc::new(OnceLock::new());
         let mut channels = Vec::with_capacity(links.len());
         let mut tasks = Vec::with_capacity(links.len());
         let _guard = rt.enter();
@@ -187,7 +205,13 @@ impl Transport {
             };
             socket.set_nonblocking(true)?;
             let socket = Arc::new(socket);
-            tasks.push(spawn_receiver(rt, chan, Arc::clone(&socket), tx.clone())?);
+            tasks.push(spawn_receiver(
+                rt,
+                chan,
+                Arc::clone(&socket),
+                tx.clone(),
+                Arc::clone(&waker),
+            )?);
             channels.push(Channel {
                 socket,
                 fixed,
@@ -199,6 +223,8 @@ impl Transport {
             sysid,
             channels,
             rx,
+            peeked: None,
+            waker,
             tasks,
             stats: TxStats::default(),
         })
@@ -211,7 +237,20 @@ impl Transport {
 
     /// Next queued datagram, if any; never blocks.
     pub fn try_recv(&mut self) -> Option<Datagram> {
-        self.rx.try_recv().ok()
+        self.peeked.take().or_else(|| self.rx.try_recv().ok())
+    }
+
+    /// True when a datagram is queued; never blocks.
+    pub fn has_pending(&mut self) -> bool {
+        if self.peeked.is_none() {
+            self.peeked = self.rx.try_recv().ok();
+        }
+        self.peeked.is_some()
+    }
+
+    /// Unpark `thread` whenever a datagram is queued from now on (the first call wins).
+    pub fn set_waker(&self, thread: std::thread::Thread) {
+        let _ = self.waker.set(thread);
     }
 
     /// Remember that `addr` spoke on `chan` (it will receive telemetry).

@@ -78,6 +78,18 @@ impl VehicleLink {
             .collect()
     }
 
+    /// Unpark `thread` whenever an inbound datagram is queued, so a thread that sleeps
+    /// with `std::thread::park_timeout` between physics steps can answer at once (the
+    /// first call wins; without one nothing is woken).
+    pub fn set_waker(&self, thread: std::thread::Thread) {
+        self.net.set_waker(thread);
+    }
+
+    /// True when an inbound datagram waits for [`VehicleLink::poll`]; never blocks.
+    pub fn has_pending(&mut self) -> bool {
+        self.net.has_pending()
+    }
+
     /// Counters.
     pub fn stats(&self) -> LinkStats {
         LinkStats {

@@ -85,7 +85,7 @@ fn run_steps(
         let now = clock.now_us();
         for v in vehicles.iter_mut() {
             v.step(now, dt);
-            if takeoff && now % 100_000 == 0 && !v.autopilot.armed() {
+            if takeoff && now.is_multiple_of(100_000) && !v.autopilot.armed() {
                 v.refresh_status();
                 if v.autopilot.status().armable {
                     let _ = v.autopilot.command(Command::Arm { force: false });
@@ -98,4 +98,99 @@ fn run_steps(
         }
         clock.tick();
     }
+}
+
+/// What `bench --latency` measured: COMMAND_LONG → COMMAND_ACK round trips over UDP
+/// loopback against a running simulation, in wall time.
+#[derive(Clone, Debug, Serialize)]
+pub struct LatencyReport {
+    pub vehicles: u32,
+    pub speedup: f64,
+    /// Commands sent.
+    pub samples: u32,
+    /// Commands that got no ACK within 1 s.
+    pub lost: u32,
+    /// [µs] round-trip percentiles and extremes.
+    pub p50_us: f64,
+    pub p90_us: f64,
+    pub p99_us: f64,
+    pub max_us: f64,
+    pub mean_us: f64,
+}
+
+/// Start `run` with `cfg.vehicles` vehicles at `cfg.speedup` whose only link is an
+/// `udpout` to a probe socket, wait for vehicle 0's heartbeat, then send `samples`
+/// REQUEST_MESSAGE commands to it one at a time, 0–2 ms apart (pseudo-random, so every
+/// phase of the physics step is sampled), and time each ACK.
+pub fn ack_latency(cfg: &SimConfig, samples: u32) -> Result<LatencyReport, String> {
+    use crate::link::probe::Probe;
+    use crate::link::LinkSpec;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    use std::time::Duration;
+
+    let mut probe =
+        Probe::bind(([127, 0, 0, 1], 0).into()).map_err(|e| format!("probe socket: {e}"))?;
+    let addr = probe
+        .local_addr()
+        .map_err(|e| format!("probe socket: {e}"))?;
+    let mut cfg = cfg.clone();
+    cfg.links = vec![LinkSpec::UdpOut(addr)];
+    let vehicles = build_vehicles(&cfg);
+    let shutdown = Arc::new(AtomicBool::new(false));
+    let result = std::thread::scope(|scope| {
+        let sim = {
+            let (cfg, shutdown) = (&cfg, shutdown.clone());
+            scope.spawn(move || crate::sim::runner::run(cfg, vehicles, shutdown))
+        };
+        let measured = (|| {
+            let deadline = Instant::now() + Duration::from_secs(10);
+            let target = loop {
+                if Instant::now() > deadline {
+                    return Err("no heartbeat from vehicle 0 within 10 s".to_string());
+                }
+                if let Some((sysid, from)) = probe.wait_heartbeat(Duration::from_secs(1)) {
+                    if sysid == cfg.sysid {
+                        break from;
+                    }
+                }
+            };
+            let mut rtts = Vec::with_capacity(samples as usize);
+            let mut lost = 0u32;
+            let mut lcg: u32 = 12_345;
+            for _ in 0..samples {
+                lcg = lcg.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                std::thread::sleep(Duration::from_micros(u64::from(lcg >> 21)));
+                probe.drain();
+                match probe.command_rtt(target, cfg.sysid, Duration::from_secs(1)) {
+                    Some(d) => rtts.push(d.as_secs_f64() * 1e6),
+                    None => lost += 1,
+                }
+            }
+            Ok((rtts, lost))
+        })();
+        shutdown.store(true, Ordering::SeqCst);
+        let ran = sim
+            .join()
+            .map_err(|_| "simulation thread panicked".to_string())?;
+        ran?;
+        measured
+    });
+    let (mut rtts, lost) = result?;
+    if rtts.is_empty() {
+        return Err(format!("no COMMAND_ACK received ({lost} commands lost)"));
+    }
+    rtts.sort_by(f64::total_cmp);
+    let pct = |p: f64| rtts[((p * rtts.len() as f64).ceil() as usize).clamp(1, rtts.len()) - 1];
+    Ok(LatencyReport {
+        vehicles: cfg.vehicles,
+        speedup: cfg.speedup,
+        samples,
+        lost,
+        p50_us: pct(0.50),
+        p90_us: pct(0.90),
+        p99_us: pct(0.99),
+        max_us: rtts[rtts.len() - 1],
+        mean_us: rtts.iter().sum::<f64>() / rtts.len() as f64,
+    })
 }

@@ -146,22 +146,51 @@ pub fn run(
     Ok(())
 }
 
+/// Below this wait the pacer does not park the thread: the park would overshoot it.
+const MIN_PARK: Duration = Duration::from_micros(50);
+
 /// Step `vehicles` on one thread until shutdown, paced at `speedup`.
+///
+/// Between steps the thread parks until the next step is due; an inbound datagram
+/// unparks it (the links' receive tasks hold this thread's handle) and is handled at
+/// once at the simulated instant of the next step, so a command is answered within
+/// microseconds instead of waiting for the next step's wall-clock slot. Simulated time
+/// never runs ahead of that instant, and without a client nothing wakes the thread early.
 fn step_loop(vehicles: &mut [SimVehicle], physics_hz: f64, speedup: f64, shutdown: &AtomicBool) {
     let mut clock = SimClock::from_rate_hz(physics_hz);
     let mut pacer = Pacer::new(speedup, 0);
     let dt = clock.step_s();
+    let me = std::thread::current();
+    // QUADSITL_NO_WAKE=1 keeps the old behaviour (answer at the next step's wall-clock
+    // slot), for the A/B figure in docs/performance.md.
+    let wake = std::env::var_os("QUADSITL_NO_WAKE").is_none();
+    for v in vehicles.iter().filter(|_| wake) {
+        if let Some(link) = v.link.as_ref() {
+            link.set_waker(me.clone());
+        }
+    }
     while !shutdown.load(Ordering::Relaxed) {
         let now = clock.now_us();
         for v in vehicles.iter_mut() {
             v.step(now, dt);
         }
         clock.tick();
-        if let Some(wait) = pacer.wait_for(clock.now_us()) {
-            if wait > Duration::from_micros(50) {
-                std::thread::sleep(wait);
+        let mut waited = false;
+        while let Some(wait) = pacer.wait_for(clock.now_us()) {
+            waited = true;
+            if wait <= MIN_PARK || shutdown.load(Ordering::Relaxed) {
+                break;
             }
-        } else if let Some(achieved) = pacer.lagging(clock.now_us()) {
+            std::thread::park_timeout(wait);
+            let next = clock.now_us();
+            for v in vehicles.iter_mut() {
+                v.poll_if_pending(next);
+            }
+        }
+        if waited {
+            continue;
+        }
+        if let Some(achieved) = pacer.lagging(clock.now_us()) {
             let text = format!(
                 "Simulation cannot keep --speedup {speedup}: running at {achieved:.1}x real time"
             );

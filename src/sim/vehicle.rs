@@ -67,6 +67,21 @@ impl SimVehicle {
         }
     }
 
+    /// Between physics steps: if an inbound datagram waits on the link, handle it (and
+    /// send what falls due) at simulated time `now_us` [µs], the instant of the next step.
+    /// Returns true if the link was polled. Nothing changes when nothing has arrived, so
+    /// a run without a client stays bit-identical.
+    pub fn poll_if_pending(&mut self, now_us: u64) -> bool {
+        let Some(link) = self.link.as_mut() else {
+            return false;
+        };
+        if !link.has_pending() {
+            return false;
+        }
+        link.poll(now_us, &mut self.autopilot);
+        true
+    }
+
     /// Rebuild the status snapshot now (for callers without a link).
     pub fn refresh_status(&mut self) {
         self.autopilot.refresh_status(self.accel_frd_m_s2, 0.0);
