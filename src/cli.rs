@@ -154,7 +154,12 @@ struct BenchArgs {
     /// Commands to time with --latency.
     #[arg(long, default_value_t = 1000)]
     samples: u32,
-    /// Speedup of the simulation under --latency.
+    /// Run the real `run` loop with its default links (GCS 127.0.0.1:14550 shared, API
+    /// 14540+i) paced at --speedup for --seconds of wall time (after a 5 s warm-up) and
+    /// report the achieved ratio, CPU and memory per vehicle instead.
+    #[arg(long, conflicts_with = "latency")]
+    run: bool,
+    /// Speedup of the simulation under --latency and --run.
     #[arg(long, default_value_t = 1.0)]
     speedup: f64,
 }
@@ -548,6 +553,42 @@ fn cmd_bench(a: BenchArgs) -> ExitCode {
             println!(
                 "ACK latency µs       p50 {:.0}  p90 {:.0}  p99 {:.0}  max {:.0}  mean {:.0}",
                 r.p50_us, r.p90_us, r.p99_us, r.max_us, r.mean_us
+            );
+        }
+        return ExitCode::SUCCESS;
+    }
+    if a.run {
+        if !(a.speedup.is_finite() && a.speedup >= 0.0) {
+            return fail("--run needs --speedup >= 0");
+        }
+        cfg.speedup = a.speedup;
+        let r = match quadsitl::sim::bench::run_bench(&cfg, 5.0, a.seconds) {
+            Ok(r) => r,
+            Err(e) => return fail(e),
+        };
+        if a.json {
+            match serde_json::to_string_pretty(&r) {
+                Ok(s) => println!("{s}"),
+                Err(e) => return fail(e),
+            }
+        } else {
+            println!("vehicles             {}", r.vehicles);
+            println!("threads              {}", r.threads);
+            println!(
+                "achieved ratio       {:.4} at --speedup {} ({} of {} threads lagged)",
+                r.achieved_ratio, r.speedup, r.lagging_threads, r.threads
+            );
+            println!(
+                "CPU                  {:.1} % of one core, {:.3} % per vehicle",
+                r.cpu_percent, r.cpu_percent_per_vehicle
+            );
+            println!(
+                "CPU per sim second   {:.3} core·s ({:.0} vehicles per free core at 1x)",
+                r.cpu_s_per_sim_s, r.vehicles_per_core_at_1x
+            );
+            println!(
+                "memory (RSS)         {:.1} MiB, {:.0} KiB per vehicle",
+                r.rss_mib, r.rss_kib_per_vehicle
             );
         }
         return ExitCode::SUCCESS;

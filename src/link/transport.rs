@@ -7,6 +7,7 @@
 //! it to become readable and queues what arrives.
 
 use std::net::{SocketAddr, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -96,12 +97,22 @@ fn spawn_receiver(
     }))
 }
 
-/// The thread to unpark when a datagram has been queued (set once, by the simulation
-/// thread that owns the link, see [`Transport::set_waker`]).
-type Waker = Arc<OnceLock<std::thread::Thread>>;
+/// Shared by a transport and its receive tasks: a "datagram queued" flag (so the
+/// simulation thread can check for input with one atomic load per step) and the thread
+/// to unpark (set once, by the simulation thread that owns the link, see
+/// [`Transport::set_waker`]).
+#[derive(Default)]
+struct WakerState {
+    pending: AtomicBool,
+    thread: OnceLock<std::thread::Thread>,
+}
 
+type Waker = Arc<WakerState>;
+
+/// Call after queuing datagrams: flag them, then unpark the simulation thread.
 fn wake(waker: &Waker) {
-    if let Some(t) = waker.get() {
+    waker.pending.store(true, Ordering::Release);
+    if let Some(t) = waker.thread.get() {
         t.unpark();
     }
 }
@@ -183,7 +194,7 @@ impl Transport {
         rt: &tokio::runtime::Handle,
     ) -> std::io::Result<Self> {
         let (tx, rx) = mpsc::channel();
-        let waker: Waker = Arc::new(OnceLock::new());
+        let waker: Waker = Arc::new(WakerState::default());
         let mut channels = Vec::with_capacity(links.len());
         let mut tasks = Vec::with_capacity(links.len());
         let _guard = rt.enter();
@@ -240,9 +251,12 @@ impl Transport {
         self.peeked.take().or_else(|| self.rx.try_recv().ok())
     }
 
-    /// True when a datagram is queued; never blocks.
+    /// True when a datagram is queued; never blocks. Cheap (one atomic load) while
+    /// nothing has arrived. A caller that gets `true` must drain with
+    /// [`Transport::try_recv`] until `None` (as `poll` does): the flag is cleared here.
     pub fn has_pending(&mut self) -> bool {
-        if self.peeked.is_none() {
+        if self.peeked.is_none() && self.waker.pending.load(Ordering::Acquire) {
+            self.waker.pending.store(false, Ordering::Relaxed);
             self.peeked = self.rx.try_recv().ok();
         }
         self.peeked.is_some()
@@ -250,7 +264,7 @@ impl Transport {
 
     /// Unpark `thread` whenever a datagram is queued from now on (the first call wins).
     pub fn set_waker(&self, thread: std::thread::Thread) {
-        let _ = self.waker.set(thread);
+        let _ = self.waker.thread.set(thread);
     }
 
     /// Remember that `addr` spoke on `chan` (it will receive telemetry).

@@ -194,3 +194,100 @@ pub fn ack_latency(cfg: &SimConfig, samples: u32) -> Result<LatencyReport, Strin
         mean_us: rtts.iter().sum::<f64>() / rtts.len() as f64,
     })
 }
+
+/// What `bench --run` measured: the real `run` loop with its links, paced.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunReport {
+    pub vehicles: u32,
+    pub threads: usize,
+    pub speedup: f64,
+    /// [s] simulated time reached (slowest thread) and wall time of the whole run.
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    /// Simulated seconds per wall second over the whole run (1.0 = kept real time at 1×).
+    pub achieved_ratio: f64,
+    /// Simulation threads whose pacer reported lag (warning + STATUSTEXT).
+    pub lagging_threads: usize,
+    /// Process CPU (user + system) over the measured window, percent of one core.
+    pub cpu_percent: f64,
+    pub cpu_percent_per_vehicle: f64,
+    /// [core·s per simulated s] process CPU over the whole run divided by the simulated
+    /// time reached: the load-independent cost of the N vehicles with their links.
+    pub cpu_s_per_sim_s: f64,
+    /// Vehicles one free core could keep at 1× at this cost (N / `cpu_s_per_sim_s`).
+    pub vehicles_per_core_at_1x: f64,
+    /// [MiB] resident set at the end, and [KiB] per vehicle.
+    pub rss_mib: f64,
+    pub rss_kib_per_vehicle: f64,
+}
+
+/// [s] process CPU time (user + system) so far.
+fn process_cpu_s() -> f64 {
+    #[cfg(unix)]
+    {
+        // SAFETY: getrusage only writes the struct passed by pointer.
+        let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+        if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) } == 0 {
+            let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+            return tv(ru.ru_utime) + tv(ru.ru_stime);
+        }
+    }
+    f64::NAN
+}
+
+/// [KiB] resident set size of this process (Linux), if known.
+fn rss_kib() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmRSS:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Run `cfg` (its links, or the default multi-vehicle layout when it has none) with the
+/// real `run` loop at `cfg.speedup` for `warmup_s` + `seconds` of wall time, measuring CPU
+/// over the last `seconds`. The vehicles stay disarmed on the ground, streaming the
+/// default telemetry.
+pub fn run_bench(cfg: &SimConfig, warmup_s: f64, seconds: f64) -> Result<RunReport, String> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    use std::time::Duration;
+
+    let vehicles = build_vehicles(cfg);
+    let shutdown = Arc::new(AtomicBool::new(false));
+    let cpu_start = process_cpu_s();
+    let (stats, cpu_s, window_s, rss) = std::thread::scope(|scope| {
+        let sim = {
+            let shutdown = shutdown.clone();
+            scope.spawn(move || crate::sim::runner::run_with_stats(cfg, vehicles, shutdown))
+        };
+        std::thread::sleep(Duration::from_secs_f64(warmup_s.max(0.0)));
+        let (c0, t0) = (process_cpu_s(), Instant::now());
+        std::thread::sleep(Duration::from_secs_f64(seconds.max(0.1)));
+        let (c1, window) = (process_cpu_s(), t0.elapsed().as_secs_f64());
+        let rss = rss_kib();
+        shutdown.store(true, Ordering::SeqCst);
+        let stats = sim
+            .join()
+            .map_err(|_| "simulation thread panicked".to_string())?;
+        Ok::<_, String>((stats?, c1 - c0, window, rss))
+    })?;
+    let cpu_total = process_cpu_s() - cpu_start;
+    let n = f64::from(cfg.vehicles.max(1));
+    let cpu_percent = 100.0 * cpu_s / window_s;
+    let cpu_s_per_sim_s = cpu_total / stats.sim_time_s;
+    let rss = rss.unwrap_or(f64::NAN);
+    Ok(RunReport {
+        vehicles: cfg.vehicles,
+        threads: stats.threads,
+        speedup: cfg.speedup,
+        sim_time_s: stats.sim_time_s,
+        wall_time_s: stats.wall_time_s,
+        achieved_ratio: stats.sim_time_s / stats.wall_time_s,
+        lagging_threads: stats.lagging_threads,
+        cpu_percent,
+        cpu_percent_per_vehicle: cpu_percent / n,
+        cpu_s_per_sim_s,
+        vehicles_per_core_at_1x: n / cpu_s_per_sim_s,
+        rss_mib: rss / 1024.0,
+        rss_kib_per_vehicle: rss / n,
+    })
+}

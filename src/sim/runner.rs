@@ -41,6 +41,14 @@ pub fn links_of(specs: &[LinkSpec], defaults: bool, i: u32) -> Vec<LinkSpec> {
         .collect()
 }
 
+/// System id of vehicle `i`: `sysid + i`, wrapping within 1..=255 past 255 vehicles
+/// (MAVLink has one byte for it; `run` refuses that, `bench --run` allows it because
+/// each vehicle still has its own API port).
+pub fn sysid_of(sysid: u8, i: u32) -> u8 {
+    let first = u32::from(sysid.max(1)) - 1;
+    ((first + i) % 255 + 1) as u8
+}
+
 /// Build the vehicles of `cfg` (without links).
 pub fn build_vehicles(cfg: &SimConfig) -> Vec<SimVehicle> {
     (0..cfg.vehicles)
@@ -49,7 +57,7 @@ pub fn build_vehicles(cfg: &SimConfig) -> Vec<SimVehicle> {
                 &cfg.airframe,
                 cfg.home_of(i),
                 cfg.plant_config(i),
-                cfg.sysid.wrapping_add(i as u8),
+                sysid_of(cfg.sysid, i),
             )
         })
         .collect()
@@ -79,9 +87,31 @@ fn raise_open_file_limit() {
 /// Serve MAVLink until `shutdown` is set. Returns an error message if a link cannot open.
 pub fn run(
     cfg: &SimConfig,
-    mut vehicles: Vec<SimVehicle>,
+    vehicles: Vec<SimVehicle>,
     shutdown: Arc<AtomicBool>,
 ) -> Result<(), String> {
+    run_with_stats(cfg, vehicles, shutdown).map(|_| ())
+}
+
+/// What a [`run_with_stats`] achieved.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunStats {
+    /// Simulation threads used.
+    pub threads: usize,
+    /// [s] simulated time reached by the slowest thread.
+    pub sim_time_s: f64,
+    /// [s] wall time the threads ran.
+    pub wall_time_s: f64,
+    /// Threads whose pacer reported that it could not keep the speedup.
+    pub lagging_threads: usize,
+}
+
+/// [`run`], returning how far the simulation got.
+pub fn run_with_stats(
+    cfg: &SimConfig,
+    mut vehicles: Vec<SimVehicle>,
+    shutdown: Arc<AtomicBool>,
+) -> Result<RunStats, String> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(1)
         .thread_name("quadsitl-io")
@@ -132,31 +162,53 @@ pub fn run(
         .min(vehicles.len())
         .max(1);
     let chunk = vehicles.len().div_ceil(threads);
-    std::thread::scope(|scope| {
-        for (t, part) in vehicles.chunks_mut(chunk).enumerate() {
-            let shutdown = shutdown.clone();
-            let (hz, speedup) = (cfg.physics_hz, cfg.speedup);
-            std::thread::Builder::new()
-                .name(format!("quadsitl-sim-{t}"))
-                .spawn_scoped(scope, move || step_loop(part, hz, speedup, &shutdown))
-                .expect("spawning a simulation thread");
-        }
+    let wall0 = std::time::Instant::now();
+    let ends: Vec<(u64, bool)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = vehicles
+            .chunks_mut(chunk)
+            .enumerate()
+            .map(|(t, part)| {
+                let shutdown = shutdown.clone();
+                let (hz, speedup) = (cfg.physics_hz, cfg.speedup);
+                std::thread::Builder::new()
+                    .name(format!("quadsitl-sim-{t}"))
+                    .spawn_scoped(scope, move || step_loop(part, hz, speedup, &shutdown))
+                    .expect("spawning a simulation thread")
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or((0, true)))
+            .collect()
     });
+    let wall_time_s = wall0.elapsed().as_secs_f64();
     rt.shutdown_timeout(Duration::from_millis(200));
-    Ok(())
+    Ok(RunStats {
+        threads: ends.len(),
+        sim_time_s: ends.iter().map(|e| e.0).min().unwrap_or(0) as f64 * 1e-6,
+        wall_time_s,
+        lagging_threads: ends.iter().filter(|e| e.1).count(),
+    })
 }
 
 /// Below this wait the pacer does not park the thread: the park would overshoot it.
 const MIN_PARK: Duration = Duration::from_micros(50);
 
-/// Step `vehicles` on one thread until shutdown, paced at `speedup`.
+/// Step `vehicles` on one thread until shutdown, paced at `speedup`. Returns the
+/// simulated time reached [µs] and whether the pacer reported lag.
 ///
 /// Between steps the thread parks until the next step is due; an inbound datagram
 /// unparks it (the links' receive tasks hold this thread's handle) and is handled at
 /// once at the simulated instant of the next step, so a command is answered within
 /// microseconds instead of waiting for the next step's wall-clock slot. Simulated time
 /// never runs ahead of that instant, and without a client nothing wakes the thread early.
-fn step_loop(vehicles: &mut [SimVehicle], physics_hz: f64, speedup: f64, shutdown: &AtomicBool) {
+fn step_loop(
+    vehicles: &mut [SimVehicle],
+    physics_hz: f64,
+    speedup: f64,
+    shutdown: &AtomicBool,
+) -> (u64, bool) {
+    let mut lagged = false;
     let mut clock = SimClock::from_rate_hz(physics_hz);
     let mut pacer = Pacer::new(speedup, 0);
     let dt = clock.step_s();
@@ -191,6 +243,7 @@ fn step_loop(vehicles: &mut [SimVehicle], physics_hz: f64, speedup: f64, shutdow
             continue;
         }
         if let Some(achieved) = pacer.lagging(clock.now_us()) {
+            lagged = true;
             let text = format!(
                 "Simulation cannot keep --speedup {speedup}: running at {achieved:.1}x real time"
             );
@@ -200,6 +253,7 @@ fn step_loop(vehicles: &mut [SimVehicle], physics_hz: f64, speedup: f64, shutdow
             }
         }
     }
+    (clock.now_us(), lagged)
 }
 
 async fn wait_for_signal() {
@@ -221,5 +275,37 @@ async fn wait_for_signal() {
     #[cfg(not(unix))]
     {
         let _ = tokio::signal::ctrl_c().await;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sysids_count_up_and_wrap_within_1_to_255() {
+        assert_eq!(sysid_of(1, 0), 1);
+        assert_eq!(sysid_of(1, 2), 3);
+        assert_eq!(sysid_of(1, 254), 255);
+        assert_eq!(sysid_of(1, 255), 1);
+        assert_eq!(sysid_of(250, 10), 5);
+        assert_eq!(sysid_of(0, 0), 1, "0 is broadcast, never a vehicle");
+    }
+
+    #[test]
+    fn multi_vehicle_ports_follow_the_px4_layout() {
+        let l = links_of(&default_links(), true, 3);
+        assert_eq!(
+            l,
+            vec![
+                LinkSpec::UdpOut(([127, 0, 0, 1], 14550).into()),
+                LinkSpec::UdpOut(([127, 0, 0, 1], 14543).into()),
+            ]
+        );
+        let user = [LinkSpec::UdpIn(([0, 0, 0, 0], 15000).into())];
+        assert_eq!(
+            links_of(&user, false, 2),
+            vec![LinkSpec::UdpIn(([0, 0, 0, 0], 15002).into())]
+        );
     }
 }

@@ -10,7 +10,9 @@ use crate::world::sensors::{SensorConfig, Sensors};
 use crate::world::{Airframe, GroundContact, Plant, PlantConfig};
 use crate::Vec3;
 
-/// How often the telemetry snapshot is rebuilt for the link [µs of sim time].
+/// How often the telemetry snapshot is rebuilt and the link polled without inbound
+/// traffic [µs of sim time]: telemetry, events and protocol timers run on this 250 Hz
+/// grid (streams faster than 250 Hz are capped at it).
 const STATUS_PERIOD_US: u64 = 4_000;
 
 /// One vehicle of the simulation.
@@ -44,11 +46,16 @@ impl SimVehicle {
     /// link at this instant, then sensors → autopilot → plant.
     pub fn step(&mut self, now_us: u64, dt_s: f64) {
         if let Some(link) = self.link.as_mut() {
+            // The whole link (protocol timers, events, telemetry) runs at the status
+            // cadence; in between, only when a datagram waits, so inbound messages are
+            // still handled at the first step after they arrive.
             if now_us >= self.next_status_us {
                 self.next_status_us = now_us + STATUS_PERIOD_US;
                 self.autopilot.refresh_status(self.accel_frd_m_s2, 0.0);
+                link.poll(now_us, &mut self.autopilot);
+            } else if link.has_pending() {
+                link.poll(now_us, &mut self.autopilot);
             }
-            link.poll(now_us, &mut self.autopilot);
         }
         let sample = self.sensors.sample(&self.plant, now_us);
         self.accel_frd_m_s2 = sample.accel_frd_m_s2;
