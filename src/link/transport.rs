@@ -377,3 +377,50 @@ impl Transport {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_queued_datagram_flags_pending_and_unparks_the_owner() {
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(1)
+            .enable_all()
+            .build()
+            .expect("runtime");
+        let mut t = Transport::open(
+            1,
+            &[LinkSpec::UdpIn(([127, 0, 0, 1], 0).into())],
+            rt.handle(),
+        )
+        .expect("open");
+        t.set_waker(std::thread::current());
+        assert!(!t.has_pending(), "nothing sent yet");
+        let to = t.local_addr(0).expect("bound");
+        let client = UdpSocket::bind("127.0.0.1:0").expect("bind");
+        client.send_to(b"one", to).expect("send");
+        client.send_to(b"two", to).expect("send");
+        // Park until the receive task wakes us (a failure bound, not a timing check).
+        let end = Instant::now() + Duration::from_secs(10);
+        while !t.has_pending() {
+            assert!(Instant::now() < end, "never flagged");
+            std::thread::park_timeout(Duration::from_millis(100));
+        }
+        let mut got = Vec::new();
+        let end = Instant::now() + Duration::from_secs(10);
+        while got.len() < 2 {
+            assert!(Instant::now() < end, "datagrams lost: {got:?}");
+            match t.try_recv() {
+                Some(d) => got.push(d.bytes),
+                None => std::thread::park_timeout(Duration::from_millis(10)),
+            }
+        }
+        assert_eq!(
+            got,
+            vec![b"one".to_vec(), b"two".to_vec()],
+            "in order, none lost"
+        );
+        assert!(t.try_recv().is_none());
+    }
+}
