@@ -2,7 +2,8 @@
 //!
 //! One [`VehicleLink`] per vehicle owns that vehicle's sockets (one per `--link`), the
 //! protocol state machines (commands, mission, parameters) and the telemetry scheduler.
-//! The simulation thread calls [`VehicleLink::poll`] every control tick with the
+//! The simulation thread calls [`VehicleLink::poll`] (every 4 ms of simulated time, and
+//! at the first step after a datagram is queued) with the
 //! simulated time; everything — answers, retries, timeouts, stream rates — happens on
 //! that clock, inside that call, through the
 //! [`VehicleApi`](crate::autopilot::api::VehicleApi) trait only.
