@@ -147,6 +147,21 @@ struct BenchArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// Measure COMMAND_LONG → COMMAND_ACK latency over UDP loopback against a running
+    /// simulation (all vehicles paced at --speedup, vehicle 0 commanded) instead.
+    #[arg(long)]
+    latency: bool,
+    /// Commands to time with --latency.
+    #[arg(long, default_value_t = 1000)]
+    samples: u32,
+    /// Run the real `run` loop with its default links (GCS 127.0.0.1:14550 shared, API
+    /// 14540+i) paced at --speedup for --seconds of wall time (after a 5 s warm-up) and
+    /// report the achieved ratio, CPU and memory per vehicle instead.
+    #[arg(long, conflicts_with = "latency")]
+    run: bool,
+    /// Speedup of the simulation under --latency and --run.
+    #[arg(long, default_value_t = 1.0)]
+    speedup: f64,
 }
 
 /// Parse arguments, set up tracing, run the subcommand.
@@ -517,6 +532,67 @@ fn cmd_bench(a: BenchArgs) -> ExitCode {
     }
     let mut cfg = quadsitl::sim::config::SimConfig::new(airframe);
     cfg.vehicles = a.vehicles;
+    if a.latency {
+        if !(a.speedup.is_finite() && a.speedup >= 0.0) || a.samples == 0 {
+            return fail("--latency needs --speedup >= 0 and --samples >= 1");
+        }
+        cfg.speedup = a.speedup;
+        let r = match quadsitl::sim::bench::ack_latency(&cfg, a.samples) {
+            Ok(r) => r,
+            Err(e) => return fail(e),
+        };
+        if a.json {
+            match serde_json::to_string_pretty(&r) {
+                Ok(s) => println!("{s}"),
+                Err(e) => return fail(e),
+            }
+        } else {
+            println!("vehicles             {}", r.vehicles);
+            println!("speedup              {}", r.speedup);
+            println!("commands             {} ({} lost)", r.samples, r.lost);
+            println!(
+                "ACK latency µs       p50 {:.0}  p90 {:.0}  p99 {:.0}  max {:.0}  mean {:.0}",
+                r.p50_us, r.p90_us, r.p99_us, r.max_us, r.mean_us
+            );
+        }
+        return ExitCode::SUCCESS;
+    }
+    if a.run {
+        if !(a.speedup.is_finite() && a.speedup >= 0.0) {
+            return fail("--run needs --speedup >= 0");
+        }
+        cfg.speedup = a.speedup;
+        let r = match quadsitl::sim::bench::run_bench(&cfg, 5.0, a.seconds) {
+            Ok(r) => r,
+            Err(e) => return fail(e),
+        };
+        if a.json {
+            match serde_json::to_string_pretty(&r) {
+                Ok(s) => println!("{s}"),
+                Err(e) => return fail(e),
+            }
+        } else {
+            println!("vehicles             {}", r.vehicles);
+            println!("threads              {}", r.threads);
+            println!(
+                "achieved ratio       {:.4} at --speedup {} ({} of {} threads lagged)",
+                r.achieved_ratio, r.speedup, r.lagging_threads, r.threads
+            );
+            println!(
+                "CPU                  {:.1} % of one core, {:.3} % per vehicle",
+                r.cpu_percent, r.cpu_percent_per_vehicle
+            );
+            println!(
+                "CPU per sim second   {:.3} core·s ({:.0} vehicles per free core at 1x)",
+                r.cpu_s_per_sim_s, r.vehicles_per_core_at_1x
+            );
+            println!(
+                "memory (RSS)         {:.1} MiB, {:.0} KiB per vehicle",
+                r.rss_mib, r.rss_kib_per_vehicle
+            );
+        }
+        return ExitCode::SUCCESS;
+    }
     let r = quadsitl::sim::bench::bench(&cfg, a.seconds);
     if a.json {
         match serde_json::to_string_pretty(&r) {

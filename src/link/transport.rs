@@ -7,7 +7,8 @@
 //! it to become readable and queues what arrives.
 
 use std::net::{SocketAddr, UdpSocket};
-use std::sync::{mpsc, Arc};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::MavMessage;
@@ -31,6 +32,7 @@ fn spawn_receiver(
     chan: usize,
     socket: Arc<UdpSocket>,
     tx: mpsc::Sender<Datagram>,
+    waker: Waker,
 ) -> std::io::Result<tokio::task::JoinHandle<()>> {
     let fd = tokio::io::unix::AsyncFd::with_interest(socket, tokio::io::Interest::READABLE)?;
     Ok(rt.spawn(async move {
@@ -54,10 +56,11 @@ fn spawn_receiver(
                     }
                     // ICMP errors and the like: keep listening.
                     Ok(Err(_)) => {}
-                    // Drained: wait for readiness again.
+                    // Drained: wake the simulation thread, wait for readiness again.
                     Err(_would_block) => break,
                 }
             }
+            wake(&waker);
         }
     }))
 }
@@ -69,6 +72,7 @@ fn spawn_receiver(
     chan: usize,
     socket: Arc<UdpSocket>,
     tx: mpsc::Sender<Datagram>,
+    waker: Waker,
 ) -> std::io::Result<tokio::task::JoinHandle<()>> {
     let recv = tokio::net::UdpSocket::from_std(socket.try_clone()?)?;
     Ok(rt.spawn(async move {
@@ -85,11 +89,32 @@ fn spawn_receiver(
                     if tx.send(d).is_err() {
                         return;
                     }
+                    wake(&waker);
                 }
                 Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
             }
         }
     }))
+}
+
+/// Shared by a transport and its receive tasks: a "datagram queued" flag (so the
+/// simulation thread can check for input with one atomic load per step) and the thread
+/// to unpark (set once, by the simulation thread that owns the link, see
+/// [`Transport::set_waker`]).
+#[derive(Default)]
+struct WakerState {
+    pending: AtomicBool,
+    thread: OnceLock<std::thread::Thread>,
+}
+
+type Waker = Arc<WakerState>;
+
+/// Call after queuing datagrams: flag them, then unpark the simulation thread.
+fn wake(waker: &Waker) {
+    waker.pending.store(true, Ordering::Release);
+    if let Some(t) = waker.thread.get() {
+        t.unpark();
+    }
 }
 
 /// One datagram received on socket `chan`.
@@ -146,6 +171,9 @@ pub struct Transport {
     pub sysid: u8,
     pub channels: Vec<Channel>,
     rx: mpsc::Receiver<Datagram>,
+    /// A datagram taken off `rx` by [`Transport::has_pending`], handed out next.
+    peeked: Option<Datagram>,
+    waker: Waker,
     tasks: Vec<tokio::task::JoinHandle<()>>,
     pub stats: TxStats,
 }
@@ -166,6 +194,7 @@ impl Transport {
         rt: &tokio::runtime::Handle,
     ) -> std::io::Result<Self> {
         let (tx, rx) = mpsc::channel();
+        let waker: Waker = Arc::new(WakerState::default());
         let mut channels = Vec::with_capacity(links.len());
         let mut tasks = Vec::with_capacity(links.len());
         let _guard = rt.enter();
@@ -187,7 +216,13 @@ impl Transport {
             };
             socket.set_nonblocking(true)?;
             let socket = Arc::new(socket);
-            tasks.push(spawn_receiver(rt, chan, Arc::clone(&socket), tx.clone())?);
+            tasks.push(spawn_receiver(
+                rt,
+                chan,
+                Arc::clone(&socket),
+                tx.clone(),
+                Arc::clone(&waker),
+            )?);
             channels.push(Channel {
                 socket,
                 fixed,
@@ -199,6 +234,8 @@ impl Transport {
             sysid,
             channels,
             rx,
+            peeked: None,
+            waker,
             tasks,
             stats: TxStats::default(),
         })
@@ -211,7 +248,23 @@ impl Transport {
 
     /// Next queued datagram, if any; never blocks.
     pub fn try_recv(&mut self) -> Option<Datagram> {
-        self.rx.try_recv().ok()
+        self.peeked.take().or_else(|| self.rx.try_recv().ok())
+    }
+
+    /// True when a datagram is queued; never blocks. Cheap (one atomic load) while
+    /// nothing has arrived. A caller that gets `true` must drain with
+    /// [`Transport::try_recv`] until `None` (as `poll` does): the flag is cleared here.
+    pub fn has_pending(&mut self) -> bool {
+        if self.peeked.is_none() && self.waker.pending.load(Ordering::Acquire) {
+            self.waker.pending.store(false, Ordering::Relaxed);
+            self.peeked = self.rx.try_recv().ok();
+        }
+        self.peeked.is_some()
+    }
+
+    /// Unpark `thread` whenever a datagram is queued from now on (the first call wins).
+    pub fn set_waker(&self, thread: std::thread::Thread) {
+        let _ = self.waker.thread.set(thread);
     }
 
     /// Remember that `addr` spoke on `chan` (it will receive telemetry).
@@ -322,5 +375,52 @@ impl Transport {
         } else {
             self.stats.send_dropped += 1;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_queued_datagram_flags_pending_and_unparks_the_owner() {
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(1)
+            .enable_all()
+            .build()
+            .expect("runtime");
+        let mut t = Transport::open(
+            1,
+            &[LinkSpec::UdpIn(([127, 0, 0, 1], 0).into())],
+            rt.handle(),
+        )
+        .expect("open");
+        t.set_waker(std::thread::current());
+        assert!(!t.has_pending(), "nothing sent yet");
+        let to = t.local_addr(0).expect("bound");
+        let client = UdpSocket::bind("127.0.0.1:0").expect("bind");
+        client.send_to(b"one", to).expect("send");
+        client.send_to(b"two", to).expect("send");
+        // Park until the receive task wakes us (a failure bound, not a timing check).
+        let end = Instant::now() + Duration::from_secs(10);
+        while !t.has_pending() {
+            assert!(Instant::now() < end, "never flagged");
+            std::thread::park_timeout(Duration::from_millis(100));
+        }
+        let mut got = Vec::new();
+        let end = Instant::now() + Duration::from_secs(10);
+        while got.len() < 2 {
+            assert!(Instant::now() < end, "datagrams lost: {got:?}");
+            match t.try_recv() {
+                Some(d) => got.push(d.bytes),
+                None => std::thread::park_timeout(Duration::from_millis(10)),
+            }
+        }
+        assert_eq!(
+            got,
+            vec![b"one".to_vec(), b"two".to_vec()],
+            "in order, none lost"
+        );
+        assert!(t.try_recv().is_none());
     }
 }
