@@ -222,11 +222,17 @@ fn sim_config(
             a.vehicles
         ));
     }
-    if u32::from(a.sysid) + a.vehicles - 1 > 255 || a.sysid == 0 {
-        return Err(format!(
-            "--sysid {} with --vehicles {}: system ids must stay within 1..255",
-            a.sysid, a.vehicles
-        ));
+    if a.sysid == 0 {
+        return Err("--sysid 0: 0 is MAVLink's broadcast id; use 1..255".to_string());
+    }
+    if u32::from(a.sysid) + a.vehicles - 1 > 255 {
+        // MAVLink has one byte for the system id: past 255 they repeat (each vehicle still
+        // has its own API port, so a client on that port talks to exactly one vehicle).
+        tracing::warn!(
+            "--sysid {} with --vehicles {}: system ids wrap within 1..255 and repeat on the shared GCS port",
+            a.sysid,
+            a.vehicles
+        );
     }
     if !(a.spacing.is_finite() && a.spacing >= 0.0) {
         return Err(format!(

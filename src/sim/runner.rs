@@ -42,8 +42,8 @@ pub fn links_of(specs: &[LinkSpec], defaults: bool, i: u32) -> Vec<LinkSpec> {
 }
 
 /// System id of vehicle `i`: `sysid + i`, wrapping within 1..=255 past 255 vehicles
-/// (MAVLink has one byte for it; `run` refuses that, `bench --run` allows it because
-/// each vehicle still has its own API port).
+/// (MAVLink has one byte for it; each vehicle still has its own API port, so a client
+/// on that port talks to exactly one vehicle).
 pub fn sysid_of(sysid: u8, i: u32) -> u8 {
     let first = u32::from(sysid.max(1)) - 1;
     ((first + i) % 255 + 1) as u8
