@@ -1,7 +1,7 @@
 //! Environment: gravity, air density, wind (mean + seeded gusts).
 
+use rand::rngs::Xoshiro256PlusPlus;
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::Vec3;
@@ -73,7 +73,7 @@ pub const GUST_TIME_CONSTANT_S: f64 = 2.0;
 pub struct Wind {
     cfg: WindConfig,
     gust_ned_m_s: Vec3,
-    rng: ChaCha8Rng,
+    rng: Xoshiro256PlusPlus,
     last_dt: f64,
     a: f64,
     b: f64,
@@ -85,7 +85,7 @@ impl Wind {
         Wind {
             cfg,
             gust_ned_m_s: Vec3::zeros(),
-            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5749_4e44),
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5749_4e44),
             last_dt: -1.0,
             a: 0.0,
             b: 0.0,

@@ -65,7 +65,7 @@ impl MotorConst {
     }
 
     /// Advance one motor by `h` [s] with motor voltage `u` [V] held over the step.
-    #[inline]
+    #[inline(always)]
     pub fn step(&self, s: &mut MotorState, u: f64, h: f64) {
         let w = s.speed_rad_s;
         match self.model {
@@ -81,11 +81,11 @@ impl MotorConst {
                 let a01 = hl * self.kphi;
                 let a10 = -hj * self.kphi;
                 let a11 = 1.0 + hj * (2.0 * self.d * w + self.f);
-                let det = a00 * a11 - a01 * a10;
+                let inv_det = 1.0 / (a00 * a11 - a01 * a10);
                 let b0 = h * f1;
                 let b1 = h * f2;
-                let di = (a11 * b0 - a01 * b1) / det;
-                let dw = (a00 * b1 - a10 * b0) / det;
+                let di = (a11 * b0 - a01 * b1) * inv_det;
+                let dw = (a00 * b1 - a10 * b0) * inv_det;
                 s.current_a = i + di;
                 s.speed_rad_s = (w + dw).max(0.0);
             }

@@ -32,6 +32,14 @@ pub struct BladeConst {
     pub inv_ct_h: f64,
     /// 1 / cq_h.
     pub inv_cq_h: f64,
+    /// θ₀/6 − θ_tw/8 (the μ- and λ-free part of seed 002 (15)).
+    pub base: f64,
+    /// θ₀/4 − θ_tw/8 (the μ² factor of seed 002 (15)).
+    pub ct_mu2: f64,
+    /// θ₀ − θ_tw/2 (the λ factor of seed 002 (16)).
+    pub ch_lambda: f64,
+    /// C̄_d/(4a) (seed 002 (16)).
+    pub cd_over_4a: f64,
 }
 
 impl BladeConst {
@@ -56,6 +64,10 @@ impl BladeConst {
             cq_h: cq_h.max(1e-9),
             inv_ct_h: 1.0 / ct_h.max(1e-6),
             inv_cq_h: 1.0 / cq_h.max(1e-9),
+            base: t0 / 6.0 - tw / 8.0,
+            ct_mu2: t0 / 4.0 - tw / 8.0,
+            ch_lambda: t0 - 0.5 * tw,
+            cd_over_4a: cd_over_a / 4.0,
         }
     }
 }
@@ -105,13 +117,12 @@ pub fn rotor_wrench(
                 let mu2 = v_ip2 * inv_or * inv_or;
                 // inflow ratio: hover induced inflow + climb inflow (air through the disc downwards)
                 let lambda = b.lambda_h - v_hub.z * inv_or;
-                let (t0, tw) = (b.theta0, b.theta_tw);
-                let base = t0 / 6.0 - tw / 8.0;
+                let base = b.base;
                 // seed 002 (15)
                 // (1/6 + mu^2/4) theta0 - (1 + mu^2) theta_tw/8 - lambda/4
-                let ct = base + mu2 * (t0 / 4.0 - tw / 8.0) - lambda / 4.0;
+                let ct = base + mu2 * b.ct_mu2 - lambda / 4.0;
                 // seed 002 (16)
-                let ch = mu * (b.cd_over_a / 4.0 + 0.25 * lambda * (t0 - 0.5 * tw));
+                let ch = mu * (b.cd_over_4a + 0.25 * lambda * b.ch_lambda);
                 // seed 002 (17)
                 let cq = (1.0 + mu2) * b.cd_over_a / 8.0 + lambda * (base - lambda / 4.0);
                 // seed 002 (18)

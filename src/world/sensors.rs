@@ -1,14 +1,14 @@
 //! The vehicle's sensors: IMU (gyro + accelerometer) every physics step, GPS at 10 Hz,
 //! barometer at 50 Hz, magnetometer with the IMU. Ground truth from the plant plus seeded
-//! Gaussian noise (ChaCha8), so every run is reproducible from its seed.
+//! Gaussian noise (xoshiro256++), so every run is reproducible from its seed.
 //!
 //! The noise levels are deliberately small (an RTK-grade GPS, a good IMU) so that the
 //! controller's measured quality is the controller's, not the sensors'.
 
 use super::plant::Plant;
 use crate::{Quat, Vec3};
+use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 /// [rad] magnetic inclination (dip, positive down) of the reference field.
@@ -123,7 +123,7 @@ pub struct SensorSample {
 #[derive(Clone, Debug)]
 pub struct Sensors {
     cfg: SensorConfig,
-    rng: ChaCha8Rng,
+    rng: Xoshiro256PlusPlus,
     start_us: Option<u64>,
     next_gps_us: u64,
     next_baro_us: u64,
@@ -138,7 +138,7 @@ impl Sensors {
     pub fn new(cfg: SensorConfig, seed: u64) -> Self {
         Self {
             cfg,
-            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5e45_0125),
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5e45_0125),
             start_us: None,
             next_gps_us: 0,
             next_baro_us: 0,
