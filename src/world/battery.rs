@@ -82,8 +82,32 @@ impl BatteryConst {
     /// [V] open-circuit voltage of the pack.
     #[inline]
     pub fn ocv_v(&self, s: &BatteryState) -> f64 {
-        self.cells
-            * super::airframe::ocv_lookup(&self.soc[..self.n], &self.ocv[..self.n], self.soc(s))
+        self.cells * self.ocv_per_cell_v(self.soc(s))
+    }
+
+    /// [V] per-cell open-circuit voltage at state of charge `x`: the same interpolation as
+    /// `airframe::ocv_lookup` (bit for bit), searched from the full end of the table,
+    /// where a flight spends its time (a step costs one or two comparisons, not n).
+    #[inline]
+    fn ocv_per_cell_v(&self, x: f64) -> f64 {
+        let n = self.n;
+        if n == 0 {
+            return 0.0;
+        }
+        let (xs, ys) = (&self.soc, &self.ocv);
+        if x <= xs[0] {
+            return ys[0];
+        }
+        if x > xs[n - 1] || x.is_nan() {
+            return ys[n - 1];
+        }
+        // smallest j >= 1 with x <= xs[j]
+        let mut j = n - 1;
+        while j > 1 && x <= xs[j - 1] {
+            j -= 1;
+        }
+        let t = (x - xs[j - 1]) / (xs[j] - xs[j - 1]);
+        ys[j - 1] + t * (ys[j] - ys[j - 1])
     }
 
     /// Draw current `i_a` [A] (avionics included by the caller) for `dt` [s]: updates the
@@ -121,5 +145,23 @@ mod tests {
         let expect = c.ocv_v(&s) - 0.02 * 10.0;
         assert!((s.voltage_v - expect).abs() < 1e-12);
         assert!((c.status(&s).remaining - (1.0 - 100.0 / a.battery.capacity_mah)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn ocv_search_from_the_top_matches_the_airframe_lookup_exactly() {
+        let a = Airframe::x650();
+        let c = BatteryConst::new(&a);
+        let (xs, ys) = (&a.battery.ocv_soc, &a.battery.ocv_v_per_cell);
+        for k in -20..=1020 {
+            let x = k as f64 * 1e-3;
+            let want = super::super::airframe::ocv_lookup(xs, ys, x);
+            assert_eq!(c.ocv_per_cell_v(x).to_bits(), want.to_bits(), "soc {x}");
+        }
+        for &x in xs.iter() {
+            let want = super::super::airframe::ocv_lookup(xs, ys, x);
+            assert_eq!(c.ocv_per_cell_v(x).to_bits(), want.to_bits(), "node {x}");
+        }
+        let nan = c.ocv_per_cell_v(f64::NAN);
+        assert_eq!(nan, super::super::airframe::ocv_lookup(xs, ys, f64::NAN));
     }
 }
