@@ -112,7 +112,7 @@ impl BatteryConst {
 
     /// Draw current `i_a` [A] (avionics included by the caller) for `dt` [s]: updates the
     /// charge and the terminal voltage.
-    #[inline]
+    #[inline(always)]
     pub fn draw(&self, s: &mut BatteryState, i_a: f64, dt: f64) {
         s.current_a = i_a;
         s.consumed_mah += i_a * dt * (1.0 / 3.6); // A s -> mAh

@@ -93,7 +93,7 @@ impl Wind {
     }
 
     /// Advance the gusts by `dt` [s] and return the wind velocity [m/s], world NED.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, dt: f64) -> Vec3 {
         if self.cfg.gust_m_s > 0.0 {
             if dt != self.last_dt {

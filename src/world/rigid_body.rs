@@ -183,13 +183,13 @@ fn add(s: &S, k: &S, h: f64) -> S {
 }
 
 /// Air-relative velocity [m/s] in body FRD for a state and a wind.
-#[inline]
+#[inline(always)]
 pub fn air_velocity_frd(b: &BodyState, wind_ned: &Vec3) -> Vec3 {
     rot_matrix(b.att.quaternion()).tr_mul(&(b.vel_ned_m_s - wind_ned))
 }
 
 /// One classical RK4 step of `dt` [s]; the quaternion is renormalised at the end.
-#[inline]
+#[inline(always)]
 pub fn rk4_step(c: &BodyConst, l: &BodyLoad, b: &BodyState, dt: f64) -> BodyState {
     let s0 = S {
         p: b.pos_ned_m,

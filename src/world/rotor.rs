@@ -87,6 +87,7 @@ pub struct RotorWrench {
 /// Wrench of the four rotors at speeds `w` [rad/s], with rotor accelerations `w_dot`
 /// [rad/s²] (reaction torque, seed 002 (22) `J_r Ω̇_r`), body air-relative velocity
 /// `v_air_frd` [m/s] and body rate `rate_frd` [rad/s] (for the hub velocities).
+#[inline(always)]
 pub fn rotor_wrench(
     rotors: &[RotorGeometry; 4],
     blade: Option<&BladeConst>,
