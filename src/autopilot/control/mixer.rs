@@ -206,7 +206,9 @@ impl Mixer {
     #[inline]
     pub fn command_for(&self, thrust_fraction: f64) -> f64 {
         let x = thrust_fraction.clamp(0.0, 1.0) * (CMD_TABLE_N - 1) as f64;
-        let j = (x as usize).min(CMD_TABLE_N - 2);
+        // x is in 0..=CMD_TABLE_N-1 here: the 32-bit conversion is exact and cheaper than
+        // the saturating f64 -> usize one.
+        let j = (x as i32 as usize).min(CMD_TABLE_N - 2);
         let f = x - j as f64;
         self.cmd_at_thrust[j] + (self.cmd_at_thrust[j + 1] - self.cmd_at_thrust[j]) * f
     }

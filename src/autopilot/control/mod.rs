@@ -345,8 +345,10 @@ impl Controller {
             };
             let g = self.gains;
             let (demand, yaw_d) = self.guidance.update(&g, &task, est, dt_pos);
-            self.update_yaw(&yaw_d, est, dt_pos);
-            let yaw_sp = self.yaw_sp_rad.unwrap_or_else(|| est.yaw_rad());
+            // One Euler conversion per position tick, shared by the yaw stages.
+            let yaw_now = est.yaw_rad();
+            self.update_yaw(&yaw_d, yaw_now, dt_pos);
+            let yaw_sp = self.yaw_sp_rad.unwrap_or(yaw_now);
             let freeze = self.landed;
             self.rates_direct = false;
             self.vel_sp = None;
@@ -479,8 +481,8 @@ impl Controller {
         }
     }
 
-    fn update_yaw(&mut self, d: &YawDemand, est: &StateEstimate, dt_s: f64) {
-        let yaw_now = est.yaw_rad();
+    /// `yaw_now` [rad] is the estimate's yaw.
+    fn update_yaw(&mut self, d: &YawDemand, yaw_now: f64, dt_s: f64) {
         let mut sp = self.yaw_sp_rad.unwrap_or(yaw_now);
         self.yaw_rate_ff_rad_s = 0.0;
         match *d {
