@@ -263,8 +263,6 @@ impl Autopilot {
     pub fn refresh_status(&mut self, accel_frd_m_s2: Vec3, load: f64) {
         let s = &mut self.status;
         s.time_us = self.now_us;
-        s.armed = self.armed;
-        s.mode = self.mode;
         s.landed = self.landed;
         s.system = if self.crashed {
             SystemState::Critical
@@ -275,7 +273,6 @@ impl Autopilot {
         };
         s.gps_fix = self.est.gps_fix;
         s.armable = !self.crashed && self.est.gps_fix && self.home.is_some();
-        s.home = self.home;
         s.position = self.frame.to_geo(&self.est.pos_ned_m);
         s.pos_ned_m = self.est.pos_ned_m - self.home_offset_ned_m;
         s.vel_ned_m_s = self.est.vel_ned_m_s;
@@ -285,14 +282,8 @@ impl Autopilot {
         s.airspeed_m_s = self.est.vel_ned_m_s.norm();
         s.motor_cmd = self.motor_cmd;
         s.battery = self.battery;
-        s.mission_count = self.mission.len() as u16;
-        s.mission_current = self.navigator.current();
-        s.mission_state = if self.mission.is_empty() {
-            MissionState::NoMission
-        } else {
-            self.navigator.mission_state()
-        };
         s.load = load;
+        self.sync_status();
     }
 
     /// Queue a STATUSTEXT-worthy message from outside the autopilot (e.g. the runner).
