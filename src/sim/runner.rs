@@ -221,10 +221,24 @@ fn step_loop(
             link.set_waker(me.clone());
         }
     }
+    // Load: the share of wall time this thread spends stepping, over 0.25 s windows.
+    let mut window = std::time::Instant::now();
+    let mut busy = Duration::ZERO;
     while !shutdown.load(Ordering::Relaxed) {
         let now = clock.now_us();
+        let t0 = std::time::Instant::now();
         for v in vehicles.iter_mut() {
             v.step(now, dt);
+        }
+        busy += t0.elapsed();
+        let span = window.elapsed();
+        if span >= Duration::from_millis(250) {
+            let load = (busy.as_secs_f64() / span.as_secs_f64()).clamp(0.0, 1.0);
+            for v in vehicles.iter_mut() {
+                v.load = load;
+            }
+            window = std::time::Instant::now();
+            busy = Duration::ZERO;
         }
         clock.tick();
         let mut waited = false;

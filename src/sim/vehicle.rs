@@ -25,6 +25,9 @@ pub struct SimVehicle {
     pub link: Option<VehicleLink>,
     next_status_us: u64,
     accel_frd_m_s2: Vec3,
+    /// Share (0..1) of its simulation thread's wall time spent stepping, set by the runner
+    /// every 0.25 s of wall time; reported as SYS_STATUS load.
+    pub load: f64,
 }
 
 impl SimVehicle {
@@ -39,6 +42,7 @@ impl SimVehicle {
             link: None,
             next_status_us: 0,
             accel_frd_m_s2: Vec3::zeros(),
+            load: 0.0,
         }
     }
 
@@ -51,7 +55,8 @@ impl SimVehicle {
             // still handled at the first step after they arrive.
             if now_us >= self.next_status_us {
                 self.next_status_us = now_us + STATUS_PERIOD_US;
-                self.autopilot.refresh_status(self.accel_frd_m_s2, 0.0);
+                self.autopilot
+                    .refresh_status(self.accel_frd_m_s2, self.load);
                 link.poll(now_us, &mut self.autopilot);
             } else if link.has_pending() {
                 link.poll(now_us, &mut self.autopilot);
@@ -91,6 +96,7 @@ impl SimVehicle {
 
     /// Rebuild the status snapshot now (for callers without a link).
     pub fn refresh_status(&mut self) {
-        self.autopilot.refresh_status(self.accel_frd_m_s2, 0.0);
+        self.autopilot
+            .refresh_status(self.accel_frd_m_s2, self.load);
     }
 }
