@@ -17,6 +17,9 @@ if [ ! -x "$VENV/bin/python" ]; then
   python3 -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
+# MAVProxy without its GUI/map dependencies (opencv, wxPython, matplotlib, ...): its
+# console, parameter, arm and waypoint modules need only pymavlink and pyserial.
+"$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps MAVProxy==1.8.75
 
 echo "== pytest"
 export QUADSITL_BIN="$PWD/target/release/quadsitl"
