@@ -184,6 +184,23 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// Print `r` as pretty JSON, or as the human table `human` writes.
+fn print_report<T: serde::Serialize>(
+    r: &T,
+    json: bool,
+    human: impl FnOnce(&T),
+) -> Result<(), String> {
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(r).map_err(|e| e.to_string())?
+        );
+    } else {
+        human(r);
+    }
+    Ok(())
+}
+
 /// Print an error the way every subcommand does and return exit code 2.
 fn fail(msg: impl std::fmt::Display) -> ExitCode {
     eprintln!("quadsitl: error: {msg}");
@@ -547,12 +564,7 @@ fn cmd_bench(a: BenchArgs) -> ExitCode {
             Ok(r) => r,
             Err(e) => return fail(e),
         };
-        if a.json {
-            match serde_json::to_string_pretty(&r) {
-                Ok(s) => println!("{s}"),
-                Err(e) => return fail(e),
-            }
-        } else {
+        if let Err(e) = print_report(&r, a.json, |r| {
             println!("vehicles             {}", r.vehicles);
             println!("speedup              {}", r.speedup);
             println!("commands             {} ({} lost)", r.samples, r.lost);
@@ -560,6 +572,8 @@ fn cmd_bench(a: BenchArgs) -> ExitCode {
                 "ACK latency µs       p50 {:.0}  p90 {:.0}  p99 {:.0}  max {:.0}  mean {:.0}",
                 r.p50_us, r.p90_us, r.p99_us, r.max_us, r.mean_us
             );
+        }) {
+            return fail(e);
         }
         return ExitCode::SUCCESS;
     }
@@ -572,12 +586,7 @@ fn cmd_bench(a: BenchArgs) -> ExitCode {
             Ok(r) => r,
             Err(e) => return fail(e),
         };
-        if a.json {
-            match serde_json::to_string_pretty(&r) {
-                Ok(s) => println!("{s}"),
-                Err(e) => return fail(e),
-            }
-        } else {
+        if let Err(e) = print_report(&r, a.json, |r| {
             println!("vehicles             {}", r.vehicles);
             println!("threads              {}", r.threads);
             println!(
@@ -596,16 +605,13 @@ fn cmd_bench(a: BenchArgs) -> ExitCode {
                 "memory (RSS)         {:.1} MiB, {:.0} KiB per vehicle",
                 r.rss_mib, r.rss_kib_per_vehicle
             );
+        }) {
+            return fail(e);
         }
         return ExitCode::SUCCESS;
     }
     let r = quadsitl::sim::bench::bench(&cfg, a.seconds);
-    if a.json {
-        match serde_json::to_string_pretty(&r) {
-            Ok(s) => println!("{s}"),
-            Err(e) => return fail(e),
-        }
-    } else {
+    if let Err(e) = print_report(&r, a.json, |r| {
         println!("vehicles             {}", r.vehicles);
         println!("threads              {}", r.threads);
         println!("simulated time       {:.1} s per vehicle", r.sim_time_s);
@@ -616,6 +622,8 @@ fn cmd_bench(a: BenchArgs) -> ExitCode {
             "ns per vehicle step  {:.0} (per core)",
             r.ns_per_vehicle_step
         );
+    }) {
+        return fail(e);
     }
     ExitCode::SUCCESS
 }
