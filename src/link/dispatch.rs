@@ -250,23 +250,8 @@ impl VehicleLink {
     fn on_request_data_stream(&mut self, chan: usize, m: &REQUEST_DATA_STREAM_DATA, now_us: u64) {
         use streams::Stream::*;
         let group: &[streams::Stream] = match m.req_stream_id {
-            MavDataStream::MAV_DATA_STREAM_ALL => &[
-                SysStatus,
-                Attitude,
-                AttitudeQuaternion,
-                GlobalPositionInt,
-                LocalPositionNed,
-                GpsRawInt,
-                VfrHud,
-                BatteryStatus,
-                ExtendedSysState,
-                HomePosition,
-                Altitude,
-                HighresImu,
-                ServoOutputRaw,
-                SystemTime,
-                MissionCurrent,
-            ],
+            // Every stream but HEARTBEAT, which is not a data stream.
+            MavDataStream::MAV_DATA_STREAM_ALL => &streams::ALL_DATA_STREAMS,
             MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => &[HighresImu, GpsRawInt],
             MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => {
                 &[SysStatus, BatteryStatus, ExtendedSysState, MissionCurrent]

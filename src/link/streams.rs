@@ -44,6 +44,17 @@ pub const STREAMS: [(Stream, u32, f64); 16] = [
     (Stream::MissionCurrent, 42, 1.0),
 ];
 
+/// Every stream of [`STREAMS`] but HEARTBEAT (REQUEST_DATA_STREAM's "all").
+pub const ALL_DATA_STREAMS: [Stream; 15] = {
+    let mut out = [Stream::SysStatus; 15];
+    let mut i = 1;
+    while i < STREAMS.len() {
+        out[i - 1] = STREAMS[i].0;
+        i += 1;
+    }
+    out
+};
+
 /// The stream that carries MAVLink message `msgid`.
 pub fn stream_of(msgid: u32) -> Option<usize> {
     STREAMS.iter().position(|s| s.1 == msgid)
