@@ -32,6 +32,25 @@ pub struct MissionItem {
 }
 
 impl MissionItem {
+    /// An item from MAVLink's seven params in order (p1-p4, then x/latitude,
+    /// y/longitude, z/altitude), as the files and the wire carry them.
+    pub fn from_params(
+        command: u16,
+        frame: MissionFrame,
+        p: [Option<f64>; 7],
+        autocontinue: bool,
+    ) -> Self {
+        Self {
+            command,
+            frame,
+            params: [p[0], p[1], p[2], p[3]],
+            lat_deg: p[4],
+            lon_deg: p[5],
+            alt_m: p[6],
+            autocontinue,
+        }
+    }
+
     /// A NAV_WAYPOINT at a position, altitude relative to home, no hold, default radius.
     pub fn waypoint(lat_deg: f64, lon_deg: f64, alt_rel_m: f64) -> Self {
         Self {

@@ -124,15 +124,7 @@ impl Ctx<'_> {
                 ..e
             });
         };
-        let item = MissionItem {
-            command,
-            frame,
-            params: [p[0], p[1], p[2], p[3]],
-            lat_deg: p[4],
-            lon_deg: p[5],
-            alt_m: p[6],
-            autocontinue,
-        };
+        let item = MissionItem::from_params(command, frame, p, autocontinue);
         validate_item(&item).map_err(|e| MissionFileError::from_item(self.path, at.clone(), e))?;
         Ok((item, jump_id))
     }
