@@ -96,6 +96,46 @@ pub const PARAMS: &[ParamDef] = &[
     },
 ];
 
+/// The commander's parameters, read from the store once per change (the hot per-tick
+/// checks must not look names up).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CommanderParams {
+    /// [s] COM_DISARM_PRFLT (< 0 = off).
+    pub disarm_preflight_s: f64,
+    /// [s] COM_DISARM_LAND (< 0 = off).
+    pub disarm_land_s: f64,
+    /// [µs] COM_OF_LOSS_T.
+    pub offboard_loss_us: u64,
+    /// [µs] COM_RC_LOSS_T.
+    pub manual_loss_us: u64,
+    /// COM_ARM_WO_GPS.
+    pub arm_without_gps: bool,
+    /// BAT_LOW_THR, BAT_CRIT_THR, BAT_EMERGEN_THR (remaining charge 0..1).
+    pub bat_low: f64,
+    pub bat_critical: f64,
+    pub bat_emergency: f64,
+    /// COM_LOW_BAT_ACT.
+    pub low_bat_action: i64,
+}
+
+impl CommanderParams {
+    /// Read from `p`.
+    pub fn from_store(p: &crate::autopilot::params::ParamStore) -> Self {
+        let us = |name: &str| (p.get(name).max(0.0) * 1e6) as u64;
+        Self {
+            disarm_preflight_s: p.get("COM_DISARM_PRFLT"),
+            disarm_land_s: p.get("COM_DISARM_LAND"),
+            offboard_loss_us: us("COM_OF_LOSS_T"),
+            manual_loss_us: us("COM_RC_LOSS_T"),
+            arm_without_gps: p.get("COM_ARM_WO_GPS") != 0.0,
+            bat_low: p.get("BAT_LOW_THR"),
+            bat_critical: p.get("BAT_CRIT_THR"),
+            bat_emergency: p.get("BAT_EMERGEN_THR"),
+            low_bat_action: p.get("COM_LOW_BAT_ACT") as i64,
+        }
+    }
+}
+
 /// Battery state as the failsafe sees it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum BatteryLevel {

@@ -4,7 +4,7 @@
 
 use crate::autopilot::api::VehicleApi;
 use crate::autopilot::command::{Command, CommandResult, GeoPoint, Setpoint};
-use crate::autopilot::commander::{self, CommanderState};
+use crate::autopilot::commander::{self, CommanderParams, CommanderState};
 use crate::autopilot::control::{Controller, FlightTask, StickMode};
 use crate::autopilot::estimator::Estimator;
 use crate::autopilot::mission::{self, ItemError, MissionItem};
@@ -78,12 +78,15 @@ pub struct Autopilot {
     next_nav_us: u64,
     /// Worst battery level announced so far.
     battery_level: commander::BatteryLevel,
+    /// The commander's parameters (re-read when the store changes).
+    cp: CommanderParams,
 }
 
 impl Autopilot {
     /// A disarmed autopilot on the ground at `origin` (which becomes home once the GPS has a fix).
     pub fn new(airframe: &Airframe, origin: GeoPoint) -> Self {
         let params = ParamStore::default();
+        let cp = CommanderParams::from_store(&params);
         let controller = Controller::new(airframe, &params);
         let mut navigator = Navigator::new(&params);
         navigator.set_external_land_detector(true);
@@ -148,6 +151,7 @@ impl Autopilot {
             nav_task: FlightTask::Idle,
             next_nav_us: 0,
             battery_level: commander::BatteryLevel::Ok,
+            cp,
         }
     }
 
@@ -166,6 +170,7 @@ impl Autopilot {
             self.params_generation = self.params.generation();
             self.controller.apply_params(&self.params);
             self.navigator.apply_params(&self.params);
+            self.cp = CommanderParams::from_store(&self.params);
         }
         if self.home.is_none() && self.est.gps_fix {
             self.set_home(self.frame.to_geo(&self.est.pos_ned_m));
@@ -188,9 +193,9 @@ impl Autopilot {
         }
         let level = commander::battery_level(
             self.battery.remaining,
-            self.params.get("BAT_LOW_THR"),
-            self.params.get("BAT_CRIT_THR"),
-            self.params.get("BAT_EMERGEN_THR"),
+            self.cp.bat_low,
+            self.cp.bat_critical,
+            self.cp.bat_emergency,
         );
         if level <= self.battery_level {
             return;
@@ -205,7 +210,7 @@ impl Autopilot {
                 format!("Low battery: {pct:.0}% remaining"),
             ),
             BatteryLevel::Critical => {
-                let act = self.params.get("COM_LOW_BAT_ACT") as i64;
+                let act = self.cp.low_bat_action;
                 let mode = match act {
                     3 if self.home.is_some() => Some(FlightMode::ReturnToLaunch),
                     2 | 3 => Some(FlightMode::Land),
@@ -386,19 +391,18 @@ impl Autopilot {
             crashed: self.crashed,
             mission_count: self.mission.len() as u16,
             offboard_fresh: self
-                .fresh(self.offboard.as_ref(), "COM_OF_LOSS_T")
+                .fresh(self.offboard.as_ref(), self.cp.offboard_loss_us)
                 .is_some(),
             manual_throttle: match self.manual {
                 Some((Setpoint::Manual(m), _)) => Some(m.throttle),
                 _ => None,
             },
-            arm_without_gps: self.params.get("COM_ARM_WO_GPS") != 0.0,
+            arm_without_gps: self.cp.arm_without_gps,
         }
     }
 
     /// The setpoint in `slot` if it is younger than the loss timeout `param`.
-    fn fresh(&self, slot: Option<&(Setpoint, u64)>, param: &str) -> Option<Setpoint> {
-        let timeout_us = (self.params.get(param) * 1e6) as u64;
+    fn fresh(&self, slot: Option<&(Setpoint, u64)>, timeout_us: u64) -> Option<Setpoint> {
         slot.filter(|(_, t)| self.now_us.saturating_sub(*t) <= timeout_us)
             .map(|(sp, _)| *sp)
     }
@@ -443,12 +447,12 @@ impl Autopilot {
         }
         // Auto-disarm on the ground.
         if self.landed == LandedState::OnGround {
-            let prflt = self.params.get("COM_DISARM_PRFLT");
+            let prflt = self.cp.disarm_preflight_s;
             let idle_on_ground = matches!(self.mode, FlightMode::Hold | FlightMode::Land)
                 || (self.mode == FlightMode::Mission
                     && self.navigator.mission_state() == MissionState::Complete);
             if let Some(landed_at) = self.landed_at_us {
-                let t = self.params.get("COM_DISARM_LAND");
+                let t = self.cp.disarm_land_s;
                 if t >= 0.0 && self.now_us.saturating_sub(landed_at) as f64 * 1e-6 >= t {
                     self.disarm("landed");
                     self.enter_mode(FlightMode::Hold);
@@ -463,35 +467,37 @@ impl Autopilot {
             }
         }
         match self.mode {
-            FlightMode::Offboard => match self.fresh(self.offboard.as_ref(), "COM_OF_LOSS_T") {
-                Some(Setpoint::Trajectory(t)) => FlightTask::Trajectory {
-                    pos_ned_m: t.pos_ned_m.map(|p| p + self.home_ned()),
-                    vel_ned_m_s: t.vel_ned_m_s,
-                    accel_ned_m_s2: t.accel_ned_m_s2,
-                    yaw_rad: t.yaw_rad,
-                    yaw_rate_rad_s: t.yaw_rate_rad_s,
-                },
-                Some(Setpoint::Attitude(a)) => FlightTask::Attitude {
-                    att: a.att,
-                    rate_frd_rad_s: a.rate_frd_rad_s,
-                    thrust: a.thrust,
-                },
-                _ => {
-                    self.text(
-                        severity::WARNING,
-                        "Offboard setpoints lost: holding position".into(),
-                    );
-                    self.enter_mode(FlightMode::Hold);
-                    self.nav_update()
+            FlightMode::Offboard => {
+                match self.fresh(self.offboard.as_ref(), self.cp.offboard_loss_us) {
+                    Some(Setpoint::Trajectory(t)) => FlightTask::Trajectory {
+                        pos_ned_m: t.pos_ned_m.map(|p| p + self.home_ned()),
+                        vel_ned_m_s: t.vel_ned_m_s,
+                        accel_ned_m_s2: t.accel_ned_m_s2,
+                        yaw_rad: t.yaw_rad,
+                        yaw_rate_rad_s: t.yaw_rate_rad_s,
+                    },
+                    Some(Setpoint::Attitude(a)) => FlightTask::Attitude {
+                        att: a.att,
+                        rate_frd_rad_s: a.rate_frd_rad_s,
+                        thrust: a.thrust,
+                    },
+                    _ => {
+                        self.text(
+                            severity::WARNING,
+                            "Offboard setpoints lost: holding position".into(),
+                        );
+                        self.enter_mode(FlightMode::Hold);
+                        self.nav_update()
+                    }
                 }
-            },
+            }
             FlightMode::Manual | FlightMode::Altitude | FlightMode::Position => {
                 let stick = match self.mode {
                     FlightMode::Manual => StickMode::Stabilized,
                     FlightMode::Altitude => StickMode::Altitude,
                     _ => StickMode::Position,
                 };
-                match self.fresh(self.manual.as_ref(), "COM_RC_LOSS_T") {
+                match self.fresh(self.manual.as_ref(), self.cp.manual_loss_us) {
                     Some(Setpoint::Manual(m)) => FlightTask::Manual {
                         roll: m.roll,
                         pitch: m.pitch,
