@@ -33,12 +33,7 @@ pub struct BenchReport {
 /// which they arm and take off.
 pub fn bench(cfg: &SimConfig, seconds: f64) -> BenchReport {
     let mut vehicles = build_vehicles(cfg);
-    let threads = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .min(vehicles.len())
-        .max(1);
-    let chunk = vehicles.len().div_ceil(threads);
+    let (threads, chunk) = crate::sim::runner::thread_split(vehicles.len());
     let hz = cfg.physics_hz;
     let warmup_steps = (20.0 * hz) as u64;
     let steps = (seconds.max(0.001) * hz).round() as u64;

@@ -49,6 +49,17 @@ pub fn sysid_of(sysid: u8, i: u32) -> u8 {
     ((first + i) % 255 + 1) as u8
 }
 
+/// How `n` vehicles are spread over the cores: the thread count (one per core, at most
+/// one per vehicle, at least one) and the vehicles per thread.
+pub fn thread_split(n: usize) -> (usize, usize) {
+    let threads = std::thread::available_parallelism()
+        .map(|c| c.get())
+        .unwrap_or(1)
+        .min(n)
+        .max(1);
+    (threads, n.div_ceil(threads).max(1))
+}
+
 /// Build the vehicles of `cfg` (without links).
 pub fn build_vehicles(cfg: &SimConfig) -> Vec<SimVehicle> {
     (0..cfg.vehicles)
@@ -156,12 +167,7 @@ pub fn run_with_stats(
             "max".into()
         }
     );
-    let threads = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .min(vehicles.len())
-        .max(1);
-    let chunk = vehicles.len().div_ceil(threads);
+    let (_, chunk) = thread_split(vehicles.len());
     let wall0 = std::time::Instant::now();
     let ends: Vec<(u64, bool)> = std::thread::scope(|scope| {
         let handles: Vec<_> = vehicles

@@ -40,11 +40,27 @@ impl ClosedLoop {
         sensor_cfg: SensorConfig,
         dt_us: u64,
     ) -> Self {
-        let params = ParamStore::default();
         let plant = Plant::new(airframe, plant_cfg);
+        Self::assemble(airframe, plant, plant_cfg.seed, sensor_cfg, dt_us, false)
+    }
+
+    /// Plant, sensors (seeded from the plant's seed), estimator and a reset controller;
+    /// `airborne` tells the controller it is already flying.
+    fn assemble(
+        airframe: &Airframe,
+        plant: Plant,
+        seed: u64,
+        sensor_cfg: SensorConfig,
+        dt_us: u64,
+        airborne: bool,
+    ) -> Self {
+        let params = ParamStore::default();
         let mut controller = Controller::new(airframe, &params);
         controller.reset();
-        let sensors = Sensors::new(sensor_cfg, plant_cfg.seed.wrapping_add(17));
+        if airborne {
+            controller.set_airborne();
+        }
+        let sensors = Sensors::new(sensor_cfg, seed.wrapping_add(17));
         let mut s = Self {
             out: controller.update(&FlightTask::Idle, &StateEstimate::default(), 0, 0.0),
             plant,
@@ -55,6 +71,9 @@ impl ClosedLoop {
             time_us: 0,
             dt_us: dt_us.max(1),
         };
+        if airborne {
+            s.controller.set_airborne();
+        }
         s.sense();
         s
     }
@@ -76,24 +95,7 @@ impl ClosedLoop {
         });
         let w = airframe.hover_rotor_speed_rad_s();
         plant.set_rotor_speeds(&[w; 4]);
-        let params = ParamStore::default();
-        let mut controller = Controller::new(airframe, &params);
-        controller.reset();
-        controller.set_airborne();
-        let sensors = Sensors::new(sensor_cfg, plant_cfg.seed.wrapping_add(17));
-        let mut s = Self {
-            out: controller.update(&FlightTask::Idle, &StateEstimate::default(), 0, 0.0),
-            plant,
-            sensors,
-            estimator: Estimator::new(),
-            controller,
-            est: StateEstimate::default(),
-            time_us: 0,
-            dt_us: dt_us.max(1),
-        };
-        s.controller.set_airborne();
-        s.sense();
-        s
+        Self::assemble(airframe, plant, plant_cfg.seed, sensor_cfg, dt_us, true)
     }
 
     fn sense(&mut self) {
