@@ -35,6 +35,11 @@ fn lake_mission_is_flown_within_two_metres_of_the_plan() {
     assert_eq!(r["landed"], true);
     let xt = r["max_cross_track_m"].as_f64().unwrap();
     assert!(xt < 2.0, "max cross-track {xt} m");
+    // The ArduPilot bar of issue 5: ±0.05 m altitude hold, 1-3 cm landing (we need < 3).
+    let alt = r["max_alt_error_m"].as_f64().unwrap();
+    assert!(alt < 0.05, "max altitude error {alt} m");
+    let land = r["landing_error_m"].as_f64().unwrap();
+    assert!(land < 0.03, "landing {land} m from home");
     // Every positional item of the file was reached, in order.
     let reached: Vec<u64> = r["items_reached"]
         .as_array()

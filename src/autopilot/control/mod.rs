@@ -9,9 +9,12 @@
 //! Stages (one file each, pure math, no I/O):
 //! [`guidance`] task → setpoints, [`position`] P → velocity setpoint, [`velocity`] PID →
 //! thrust vector, [`attitude`] thrust + yaw → attitude → rate setpoint, [`rate`] PID →
-//! torque, [`mixer`] torque + thrust → ESC commands. Each runs at its own rate in
-//! simulated time (`MC_ATT_RATE_HZ`, `MPC_RATE_HZ`; the rate loop runs every call).
+//! torque, [`accel_z`] PI on the measured vertical acceleration → collective trim,
+//! [`mixer`] torque + thrust → ESC commands. Each runs at its own rate in simulated time
+//! (`MC_ATT_RATE_HZ`, `MPC_RATE_HZ`; the rate and vertical-acceleration loops run every
+//! call).
 
+pub mod accel_z;
 pub mod attitude;
 pub mod closed_loop;
 pub mod guidance;
@@ -31,6 +34,7 @@ use crate::autopilot::params::ParamStore;
 use crate::autopilot::StateEstimate;
 use crate::world::Airframe;
 use crate::{Mat3, Quat, Vec3, GRAVITY_M_S2};
+use accel_z::{AccelInput, VerticalAccelLoop};
 use guidance::{Demand, Guidance, YawDemand};
 use mixer::{Mixer, RotorLayout};
 use rate::{RateControl, RateFlags};
@@ -127,6 +131,15 @@ pub struct Controller {
     rate_sp_frd_rad_s: Vec3,
     rates_direct: bool,
     thrust_n: f64,
+    /// Vertical acceleration loop, active while the velocity stage flies the vertical axis.
+    acc_z: VerticalAccelLoop,
+    /// [m/s²] NED vertical acceleration the velocity stage commanded (`None` = the loop
+    /// is off: direct thrust or rates, idle).
+    acc_z_cmd_m_s2: Option<f64>,
+    /// 1 / cos(tilt) of the thrust setpoint: body-axis thrust per unit of vertical force.
+    thrust_per_lift: f64,
+    /// [N] collective thrust applied at the last call (with the acceleration trim).
+    thrust_applied_n: f64,
     vel_sp: Option<Vec3>,
     /// Horizontal velocity setpoint of the previous position tick (slew limit memory).
     vel_sp_prev: Option<Vec3>,
@@ -212,6 +225,10 @@ impl Controller {
             rate_sp_frd_rad_s: Vec3::zeros(),
             rates_direct: false,
             thrust_n: 0.0,
+            acc_z: VerticalAccelLoop::default(),
+            acc_z_cmd_m_s2: None,
+            thrust_per_lift: 1.0,
+            thrust_applied_n: 0.0,
             vel_sp: None,
             vel_sp_prev: None,
             thrust_limited: false,
@@ -258,6 +275,10 @@ impl Controller {
         self.yaw_rate_ff_rad_s = 0.0;
         self.rates_direct = false;
         self.thrust_n = 0.0;
+        self.acc_z.reset();
+        self.acc_z_cmd_m_s2 = None;
+        self.thrust_per_lift = 1.0;
+        self.thrust_applied_n = 0.0;
         self.vel_sp = None;
         self.vel_sp_prev = None;
         self.thrust_limited = false;
@@ -293,6 +314,16 @@ impl Controller {
     /// Hover collective thrust, fraction 0..1 of the maximum.
     pub fn hover_thrust(&self) -> f64 {
         self.gains.thr_hover.unwrap_or(0.5)
+    }
+
+    /// Collective thrust applied at the last call, fraction 0..1 of the maximum.
+    pub fn collective_thrust(&self) -> f64 {
+        let tmax = self.limits.thrust_max_total_n;
+        if tmax > 0.0 {
+            self.thrust_applied_n / tmax
+        } else {
+            0.0
+        }
     }
 
     /// True while the land detector says the vehicle is on the ground.
@@ -354,6 +385,8 @@ impl Controller {
             self.vel_sp = None;
             let prev_v = self.vel_sp_prev.take();
             self.thrust_limited = false;
+            let acc_z_was_on = self.acc_z_cmd_m_s2.take().is_some();
+            let m_eff = self.limits.hover_thrust_n / GRAVITY_M_S2;
             match demand {
                 Demand::Idle => {
                     self.thrust_n = 0.0;
@@ -377,6 +410,11 @@ impl Controller {
                     self.thrust_limited = t.limited_xy || t.limited_z;
                     self.att_sp = attitude::attitude_from_thrust(&t.thrust_ned_n, yaw_sp);
                     self.thrust_n = t.thrust_ned_n.norm();
+                    let lift = -t.thrust_ned_n.z;
+                    if lift > 0.0 && m_eff > 0.0 {
+                        self.acc_z_cmd_m_s2 = Some(GRAVITY_M_S2 - lift / m_eff);
+                        self.thrust_per_lift = (self.thrust_n / lift).min(1.0 / 0.3);
+                    }
                 }
                 Demand::TiltVertical { tilt, vertical } => {
                     let mut v_sp = position::velocity_setpoint(&g, &vertical, &est.pos_ned_m);
@@ -398,6 +436,11 @@ impl Controller {
                     self.att_sp = Quat::from_axis_angle(&Vec3::z_axis(), yaw_sp) * tilt;
                     let cos_tilt = attitude::tilt_rad(&self.att_sp).cos().max(0.3);
                     self.thrust_n = (-t.thrust_ned_n.z / cos_tilt).min(tmax * g.thr_max);
+                    let lift = self.thrust_n * cos_tilt;
+                    if lift > 0.0 && m_eff > 0.0 {
+                        self.acc_z_cmd_m_s2 = Some(GRAVITY_M_S2 - lift / m_eff);
+                        self.thrust_per_lift = 1.0 / cos_tilt;
+                    }
                 }
                 Demand::AttThrust {
                     tilt,
@@ -428,6 +471,9 @@ impl Controller {
                     self.thrust_n = thrust * tmax;
                 }
             }
+            if acc_z_was_on && self.acc_z_cmd_m_s2.is_none() {
+                self.acc_z.reset();
+            }
             self.land_detector(&task, est, dt_pos);
         }
         if self.att_sched.due(now_us, self.att_period_us).is_some() && !self.rates_direct {
@@ -451,16 +497,42 @@ impl Controller {
             self.flags,
             dt_s,
         );
-        let thrust = if self.thrust_n.is_finite() {
-            self.thrust_n.clamp(0.0, tmax)
-        } else {
-            0.0
-        };
+        let thrust = self.collective_n(est, dt_s);
+        self.thrust_applied_n = thrust;
         let m = self.mixer.mix(&torque, thrust);
         self.flags.saturated_rp = m.saturated_rp;
         self.flags.saturated_yaw = m.saturated_yaw;
         let sat = m.saturated_rp || m.saturated_yaw || self.thrust_limited;
         self.output(m.motor_cmd, torque, sat)
+    }
+
+    /// [N] collective thrust for this call: the velocity stage's, trimmed by the vertical
+    /// acceleration loop when it is on ([`accel_z`]), within `MPC_THR_MIN..MPC_THR_MAX`.
+    fn collective_n(&mut self, est: &StateEstimate, dt_s: f64) -> f64 {
+        let tmax = self.limits.thrust_max_total_n;
+        if !self.thrust_n.is_finite() {
+            return 0.0;
+        }
+        let g = &self.gains;
+        let on = !self.landed && (g.acc_z_pi[0] > 0.0 || g.acc_z_pi[1] > 0.0);
+        let Some(acc_cmd) = self.acc_z_cmd_m_s2.filter(|_| on) else {
+            // On the ground the measured acceleration says nothing about lift.
+            self.acc_z.reset();
+            return self.thrust_n.clamp(0.0, tmax);
+        };
+        let (lo, hi) = (tmax * g.thr_min, tmax * g.thr_max);
+        let m_eff = self.limits.hover_thrust_n / GRAVITY_M_S2;
+        let input = AccelInput {
+            acc_cmd_ned_z_m_s2: acc_cmd,
+            acc_ned_z_m_s2: est.accel_ned_m_s2.z,
+            kp: g.acc_z_pi[0],
+            ki: g.acc_z_pi[1],
+            int_lim_m_s2: g.acc_z_lim_m_s2,
+            // Do not integrate further into a thrust limit.
+            hold: self.thrust_n >= hi || self.thrust_n <= lo,
+        };
+        let lift_m_s2 = self.acc_z.update(&input, dt_s);
+        (self.thrust_n + m_eff * lift_m_s2 * self.thrust_per_lift).clamp(lo.min(hi), hi)
     }
 
     fn output(&self, motor_cmd: [f64; 4], torque: Vec3, saturated: bool) -> ControllerOutput {
@@ -472,7 +544,7 @@ impl Controller {
             rate_sp_frd_rad_s: self.rate_sp_frd_rad_s,
             torque_sp_frd_nm: torque,
             thrust_sp: if tmax > 0.0 && motor_cmd.iter().any(|c| *c > 0.0) {
-                self.thrust_n / tmax
+                self.thrust_applied_n / tmax
             } else {
                 0.0
             },

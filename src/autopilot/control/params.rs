@@ -59,6 +59,9 @@ pub const PARAMS: &[ParamDef] = &[
     f("MPC_Z_VEL_P_ACC", 10.0, 0.0, 30.0, "1/s", "Vertical velocity P gain: acceleration per velocity error"),
     f("MPC_Z_VEL_I_ACC", 4.0, 0.0, 30.0, "1/s^2", "Vertical velocity I gain"),
     f("MPC_Z_VEL_D_ACC", 0.0, 0.0, 5.0, "", "Vertical velocity D gain on the measured acceleration"),
+    f("MPC_Z_ACC_P", 2.0, 0.0, 5.0, "", "Vertical acceleration P gain: lift correction per acceleration error (0 = loop off)"),
+    f("MPC_Z_ACC_I", 20.0, 0.0, 100.0, "1/s", "Vertical acceleration I gain"),
+    f("MPC_Z_ACC_LIM", 8.0, 0.0, 20.0, "m/s^2", "Largest lift correction of the vertical acceleration loop"),
     f("MPC_XY_INT_LIM", 3.0, 0.0, 20.0, "m/s^2", "Horizontal velocity integrator limit"),
     f("MPC_Z_INT_LIM", 4.0, 0.0, 20.0, "m/s^2", "Vertical velocity integrator limit"),
     f("MPC_XY_VEL_MAX", 12.0, 0.0, 30.0, "m/s", "Maximum horizontal velocity"),
@@ -112,6 +115,10 @@ pub struct Gains {
     pub vel_i: [f64; 2],
     /// Velocity D (xy, z) on the measured acceleration [s·(m/s²)/(m/s²)], dimensionless.
     pub vel_d: [f64; 2],
+    /// Vertical acceleration loop P gain (dimensionless) and I gain [1/s].
+    pub acc_z_pi: [f64; 2],
+    /// [m/s²] largest correction of the vertical acceleration loop.
+    pub acc_z_lim_m_s2: f64,
     /// [m/s²] velocity integrator limit (xy, z).
     pub vel_int_lim: [f64; 2],
     /// [m/s] max horizontal speed.
@@ -192,6 +199,8 @@ impl Gains {
             vel_p: [g("MPC_XY_VEL_P_ACC"), g("MPC_Z_VEL_P_ACC")],
             vel_i: [g("MPC_XY_VEL_I_ACC"), g("MPC_Z_VEL_I_ACC")],
             vel_d: [g("MPC_XY_VEL_D_ACC"), g("MPC_Z_VEL_D_ACC")],
+            acc_z_pi: [g("MPC_Z_ACC_P"), g("MPC_Z_ACC_I")],
+            acc_z_lim_m_s2: g("MPC_Z_ACC_LIM"),
             vel_int_lim: [g("MPC_XY_INT_LIM"), g("MPC_Z_INT_LIM")],
             xy_vel_max_m_s: g("MPC_XY_VEL_MAX"),
             xy_cruise_m_s: g("MPC_XY_CRUISE"),
