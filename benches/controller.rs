@@ -74,7 +74,7 @@ fn sensors_estimator_tick(c: &mut Criterion) {
         b.iter(|| {
             t_us += 1000;
             let s = sensors.sample(black_box(&plant), t_us);
-            black_box(est.update(&s))
+            black_box(*est.update(&s))
         })
     });
 }

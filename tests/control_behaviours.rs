@@ -188,9 +188,25 @@ fn gains_changed_in_flight_take_effect_and_stay_stable() {
         yaw_rad: None,
     };
     let tr = record(&mut cl, &task, 20.0, 10);
+    // The new limit holds while cruising (default MPC_XY_VEL_MAX is 12 m/s: without the
+    // change the vehicle would pass 5 m/s here); the velocity integrator, wound up while
+    // accelerating, keeps the cruise 1-5 % above the limit for a few seconds ...
+    let x0 = start().x;
+    let cruise: Vec<f64> = tr
+        .rows
+        .iter()
+        .filter(|r| r.pos_ned_m.x > x0 + 3.0 && r.pos_ned_m.x < x0 + 15.0)
+        .map(|r| r.vel_ned_m_s.x)
+        .collect();
+    assert!(cruise.len() > 100, "{} cruise samples", cruise.len());
+    let mean = cruise.iter().sum::<f64>() / cruise.len() as f64;
+    assert!((mean - 2.0).abs() < 0.1, "cruise mean {mean} m/s");
+    // ... the peak overshoots it by no more than the 10 % a step may overshoot (issue 3's
+    // bound; measured 2.09-2.10 m/s, depending on the noise realisation) ...
     let vmax = tr.rows.iter().map(|r| r.vel_ned_m_s.x).fold(0.0, f64::max);
-    assert!(vmax <= 2.1 && vmax > 1.9, "vmax {vmax}");
-    assert!((cl.body().pos_ned_m.x - 20.0).abs() < 0.1);
+    assert!(vmax <= 2.2 && vmax > 1.9, "vmax {vmax}");
+    // ... and the vehicle arrives and stays.
+    assert!((cl.body().pos_ned_m.x - (x0 + 20.0)).abs() < 0.1);
 }
 
 #[test]

@@ -70,12 +70,12 @@ impl Estimator {
     }
 
     /// Fold in one sensor sample and return the new estimate.
-    pub fn update(&mut self, s: &SensorSample) -> StateEstimate {
+    pub fn update(&mut self, s: &SensorSample) -> &StateEstimate {
         // A sum is finite only if every term is.
         let valid = (s.gyro_frd_rad_s.sum() + s.accel_frd_m_s2.sum() + s.mag_frd.sum()).is_finite();
         if !valid {
             self.est.time_us = s.time_us;
-            return self.est;
+            return &self.est;
         }
         let dt = match self.last_us {
             None => {
@@ -162,7 +162,7 @@ impl Estimator {
         }
         e.att = Quat::new_normalize(e.att.into_inner());
         e.time_us = s.time_us;
-        self.est
+        &self.est
     }
 
     /// Level and heading from the first accelerometer and magnetometer readings.
@@ -216,7 +216,7 @@ mod tests {
         let mut s = Sensors::new(SensorConfig::default(), 1);
         let mut e = Estimator::new();
         // The plant's specific force at rest is −g along world z (no step taken).
-        let est = e.update(&s.sample(&plant, 0));
+        let est = *e.update(&s.sample(&plant, 0));
         // One noisy sample: within 0.03 rad (1.7°).
         assert!(
             angle_between(&est.att, &att) < 0.03,
@@ -236,7 +236,7 @@ mod tests {
         e.est.att = Quat::from_euler_angles(3f64.to_radians(), 0.0, 0.0) * e.est.att;
         let mut est = e.est;
         for k in 1..=20_000u64 {
-            est = e.update(&s.sample(&plant, k * 1000));
+            est = *e.update(&s.sample(&plant, k * 1000));
         }
         assert!(est.gps_fix);
         assert!(est.pos_ned_m.norm() < 0.05, "{:?}", est.pos_ned_m);
@@ -251,10 +251,10 @@ mod tests {
         let plant = Plant::new(&Airframe::x650(), PlantConfig::default());
         let mut s = Sensors::new(SensorConfig::default(), 2);
         let mut e = Estimator::new();
-        let before = e.update(&s.sample(&plant, 0));
+        let before = *e.update(&s.sample(&plant, 0));
         let mut bad = s.sample(&plant, 1000);
         bad.gyro_frd_rad_s.x = f64::NAN;
-        let after = e.update(&bad);
+        let after = *e.update(&bad);
         assert_eq!(after.att, before.att);
         assert!(after.pos_ned_m.iter().all(|v| v.is_finite()));
     }

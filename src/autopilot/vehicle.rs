@@ -59,7 +59,6 @@ pub struct Autopilot {
     mode: FlightMode,
     landed: LandedState,
     crashed: bool,
-    est: StateEstimate,
     now_us: u64,
     armed_at_us: u64,
     touchdown_since_us: Option<u64>,
@@ -136,7 +135,6 @@ impl Autopilot {
             mode: FlightMode::Hold,
             landed: LandedState::OnGround,
             crashed: false,
-            est: StateEstimate::default(),
             now_us: 0,
             armed_at_us: 0,
             touchdown_since_us: None,
@@ -165,21 +163,23 @@ impl Autopilot {
     ) -> [f64; 4] {
         self.now_us = now_us;
         self.battery = battery;
-        self.est = self.estimator.update(sample);
+        self.estimator.update(sample);
         if self.params.generation() != self.params_generation {
             self.params_generation = self.params.generation();
             self.controller.apply_params(&self.params);
             self.navigator.apply_params(&self.params);
             self.cp = CommanderParams::from_store(&self.params);
         }
-        if self.home.is_none() && self.est.gps_fix {
-            self.set_home(self.frame.to_geo(&self.est.pos_ned_m));
+        if self.home.is_none() && self.estimator.estimate().gps_fix {
+            self.set_home(self.frame.to_geo(&self.estimator.estimate().pos_ned_m));
         }
         self.battery_failsafe();
         let task = self.choose_task();
         self.update_landed(&task);
         self.last_task = task;
-        let out = self.controller.update(&task, &self.est, now_us, dt_s);
+        let out = self
+            .controller
+            .update(&task, self.estimator.estimate(), now_us, dt_s);
         self.motor_cmd = if self.armed { out.motor_cmd } else { [0.0; 4] };
         self.motor_cmd
     }
@@ -276,15 +276,15 @@ impl Autopilot {
         } else {
             SystemState::Standby
         };
-        s.gps_fix = self.est.gps_fix;
-        s.armable = !self.crashed && self.est.gps_fix && self.home.is_some();
-        s.position = self.frame.to_geo(&self.est.pos_ned_m);
-        s.pos_ned_m = self.est.pos_ned_m - self.home_offset_ned_m;
-        s.vel_ned_m_s = self.est.vel_ned_m_s;
-        s.att = self.est.att;
-        s.rate_frd_rad_s = self.est.rate_frd_rad_s;
+        s.gps_fix = self.estimator.estimate().gps_fix;
+        s.armable = !self.crashed && self.estimator.estimate().gps_fix && self.home.is_some();
+        s.position = self.frame.to_geo(&self.estimator.estimate().pos_ned_m);
+        s.pos_ned_m = self.estimator.estimate().pos_ned_m - self.home_offset_ned_m;
+        s.vel_ned_m_s = self.estimator.estimate().vel_ned_m_s;
+        s.att = self.estimator.estimate().att;
+        s.rate_frd_rad_s = self.estimator.estimate().rate_frd_rad_s;
         s.accel_frd_m_s2 = accel_frd_m_s2;
-        s.airspeed_m_s = self.est.vel_ned_m_s.norm();
+        s.airspeed_m_s = self.estimator.estimate().vel_ned_m_s.norm();
         s.motor_cmd = self.motor_cmd;
         s.battery = self.battery;
         s.load = load;
@@ -298,7 +298,7 @@ impl Autopilot {
 
     /// The current estimate.
     pub fn estimate(&self) -> &StateEstimate {
-        &self.est
+        self.estimator.estimate()
     }
 
     /// The local frame (origin where the vehicle started).
@@ -350,7 +350,7 @@ impl Autopilot {
 
     /// The estimate as the navigator sees it: positions about home.
     fn nav_estimate(&self) -> StateEstimate {
-        let mut e = self.est;
+        let mut e = *self.estimator.estimate();
         e.pos_ned_m -= self.home_offset_ned_m;
         e
     }
@@ -386,7 +386,7 @@ impl Autopilot {
             armed: self.armed,
             mode: self.mode,
             landed: self.landed,
-            gps_fix: self.est.gps_fix,
+            gps_fix: self.estimator.estimate().gps_fix,
             home_set: self.home.is_some(),
             crashed: self.crashed,
             mission_count: self.mission.len() as u16,
@@ -538,8 +538,8 @@ impl Autopilot {
 
     /// Landed-state machine: liftoff, airborne, landing, touchdown.
     fn update_landed(&mut self, task: &FlightTask) {
-        let height = -(self.est.pos_ned_m.z - self.home_ned().z);
-        let vz = self.est.vel_ned_m_s.z;
+        let height = -(self.estimator.estimate().pos_ned_m.z - self.home_ned().z);
+        let vz = self.estimator.estimate().vel_ned_m_s.z;
         let before = self.landed;
         match self.landed {
             LandedState::OnGround => {
@@ -669,7 +669,7 @@ impl VehicleApi for Autopilot {
                 if !self.armed || self.landed == LandedState::OnGround {
                     CommandResult::Denied("Reposition denied: vehicle not flying".into())
                 } else {
-                    let here = self.frame.to_geo(&self.est.pos_ned_m);
+                    let here = self.frame.to_geo(&self.estimator.estimate().pos_ned_m);
                     let target = GeoPoint {
                         lat_deg: lat_deg.unwrap_or(here.lat_deg),
                         lon_deg: lon_deg.unwrap_or(here.lon_deg),
@@ -694,7 +694,8 @@ impl VehicleApi for Autopilot {
                 }
             },
             Command::SetHome(p) => {
-                let home = p.unwrap_or_else(|| self.frame.to_geo(&self.est.pos_ned_m));
+                let home =
+                    p.unwrap_or_else(|| self.frame.to_geo(&self.estimator.estimate().pos_ned_m));
                 self.set_home(home);
                 CommandResult::Accepted
             }

@@ -1,8 +1,6 @@
 //! Environment: gravity, air density, wind (mean + seeded gusts).
 
-use rand::rngs::Xoshiro256PlusPlus;
-use rand::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
+use super::noise::Gaussian;
 
 use crate::Vec3;
 
@@ -73,7 +71,7 @@ pub const GUST_TIME_CONSTANT_S: f64 = 2.0;
 pub struct Wind {
     cfg: WindConfig,
     gust_ned_m_s: Vec3,
-    rng: Xoshiro256PlusPlus,
+    rng: Gaussian,
     last_dt: f64,
     a: f64,
     b: f64,
@@ -85,7 +83,7 @@ impl Wind {
         Wind {
             cfg,
             gust_ned_m_s: Vec3::zeros(),
-            rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5749_4e44),
+            rng: Gaussian::new(seed ^ 0x5749_4e44),
             last_dt: -1.0,
             a: 0.0,
             b: 0.0,
@@ -101,11 +99,7 @@ impl Wind {
                 self.a = (-dt / GUST_TIME_CONSTANT_S).exp();
                 self.b = self.cfg.gust_m_s * (1.0 - self.a * self.a).sqrt();
             }
-            let n: [f64; 3] = [
-                StandardNormal.sample(&mut self.rng),
-                StandardNormal.sample(&mut self.rng),
-                StandardNormal.sample(&mut self.rng),
-            ];
+            let n: [f64; 3] = [self.rng.sample(), self.rng.sample(), self.rng.sample()];
             let g = &mut self.gust_ned_m_s;
             g.x = self.a * g.x + self.b * n[0];
             g.y = self.a * g.y + self.b * n[1];

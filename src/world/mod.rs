@@ -13,6 +13,7 @@ pub mod battery;
 pub mod environment;
 pub mod ground;
 pub mod motor;
+pub mod noise;
 pub mod plant;
 pub mod rigid_body;
 pub mod rotor;

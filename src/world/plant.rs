@@ -10,7 +10,7 @@ use super::airframe::Airframe;
 use super::battery::{BatteryConst, BatteryState};
 use super::environment::{air_density_kg_m3, Wind};
 use super::motor::{MotorConst, MotorState};
-use super::rigid_body::{air_velocity_frd, rk4_step, BodyConst, BodyLoad};
+use super::rigid_body::{rk4_step_at, rot_matrix, BodyConst, BodyLoad};
 use super::rotor::{rotor_wrench, BladeConst};
 
 // The plant's interface types, importable from here as well as from `world`.
@@ -212,7 +212,9 @@ impl Plant {
         // --- wind -----------------------------------------------------------------------
         self.wind_ned = self.wind.step(dt);
         // --- rotor forces ---------------------------------------------------------------
-        let v_air = air_velocity_frd(&self.body, &self.wind_ned);
+        // One rotation matrix for the rotors' inflow and the first RK4 stage.
+        let r0 = rot_matrix(self.body.att.quaternion());
+        let v_air = r0.tr_mul(&(self.body.vel_ned_m_s - self.wind_ned));
         self.wrench = rotor_wrench(
             &self.airframe.rotors,
             self.blade.as_ref(),
@@ -229,7 +231,7 @@ impl Plant {
         };
         // --- rigid body -----------------------------------------------------------------
         let v_before = self.body.vel_ned_m_s;
-        self.body = rk4_step(&self.body_c, &load, &self.body, dt);
+        self.body = rk4_step_at(&self.body_c, &load, &self.body, &r0, dt);
         // --- ground ---------------------------------------------------------------------
         if self.cfg.ground {
             self.ground_phase();

@@ -139,7 +139,12 @@ pub fn rot_matrix(q: &Quaternion<f64>) -> Mat3 {
 
 #[inline(always)]
 fn deriv(c: &BodyConst, l: &BodyLoad, s: &S) -> S {
-    let r = rot_matrix(&s.q);
+    deriv_at(c, l, s, &rot_matrix(&s.q))
+}
+
+/// The derivative at `s`, given its rotation matrix `r = rot_matrix(&s.q)`.
+#[inline(always)]
+fn deriv_at(c: &BodyConst, l: &BodyLoad, s: &S, r: &Mat3) -> S {
     let v_air = r.tr_mul(&(s.v - l.wind_ned_m_s));
     let drag = -c.lin_drag.component_mul(&v_air)
         - c.quad_drag
@@ -191,13 +196,20 @@ pub fn air_velocity_frd(b: &BodyState, wind_ned: &Vec3) -> Vec3 {
 /// One classical RK4 step of `dt` [s]; the quaternion is renormalised at the end.
 #[inline(always)]
 pub fn rk4_step(c: &BodyConst, l: &BodyLoad, b: &BodyState, dt: f64) -> BodyState {
+    rk4_step_at(c, l, b, &rot_matrix(b.att.quaternion()), dt)
+}
+
+/// [`rk4_step`] given the start attitude's rotation matrix `r0 = rot_matrix(q0)` (the
+/// caller has it already for the rotor inflow; bit-identical to `rk4_step`).
+#[inline(always)]
+pub fn rk4_step_at(c: &BodyConst, l: &BodyLoad, b: &BodyState, r0: &Mat3, dt: f64) -> BodyState {
     let s0 = S {
         p: b.pos_ned_m,
         v: b.vel_ned_m_s,
         q: *b.att.quaternion(),
         w: b.rate_frd_rad_s,
     };
-    let k1 = deriv(c, l, &s0);
+    let k1 = deriv_at(c, l, &s0, r0);
     let k2 = deriv(c, l, &add(&s0, &k1, 0.5 * dt));
     let k3 = deriv(c, l, &add(&s0, &k2, 0.5 * dt));
     let k4 = deriv(c, l, &add(&s0, &k3, dt));

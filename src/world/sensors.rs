@@ -1,15 +1,13 @@
 //! The vehicle's sensors: IMU (gyro + accelerometer) every physics step, GPS at 10 Hz,
 //! barometer at 50 Hz, magnetometer with the IMU. Ground truth from the plant plus seeded
-//! Gaussian noise (xoshiro256++), so every run is reproducible from its seed.
+//! Gaussian noise (xoshiro256++ and a ziggurat, `noise.rs`), so every run is reproducible from its seed.
 //!
 //! The noise levels are deliberately small (an RTK-grade GPS, a good IMU) so that the
 //! controller's measured quality is the controller's, not the sensors'.
 
+use super::noise::Gaussian;
 use super::plant::Plant;
 use crate::{Quat, Vec3};
-use rand::rngs::Xoshiro256PlusPlus;
-use rand::{RngExt, SeedableRng};
-use rand_distr::StandardNormal;
 
 /// [rad] magnetic inclination (dip, positive down) of the reference field.
 pub const MAG_INCLINATION_RAD: f64 = 1.047_197_551_196_597_7; // 60°
@@ -123,7 +121,7 @@ pub struct SensorSample {
 #[derive(Clone, Debug)]
 pub struct Sensors {
     cfg: SensorConfig,
-    rng: Xoshiro256PlusPlus,
+    rng: Gaussian,
     start_us: Option<u64>,
     next_gps_us: u64,
     next_baro_us: u64,
@@ -138,7 +136,7 @@ impl Sensors {
     pub fn new(cfg: SensorConfig, seed: u64) -> Self {
         Self {
             cfg,
-            rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5e45_0125),
+            rng: Gaussian::new(seed ^ 0x5e45_0125),
             start_us: None,
             next_gps_us: 0,
             next_baro_us: 0,
@@ -149,10 +147,12 @@ impl Sensors {
         }
     }
 
+    #[inline(always)]
     fn n(&mut self) -> f64 {
-        self.rng.sample::<f64, _>(StandardNormal)
+        self.rng.sample()
     }
 
+    #[inline(always)]
     fn n3(&mut self, sigma: f64) -> Vec3 {
         Vec3::new(self.n(), self.n(), self.n()) * sigma
     }

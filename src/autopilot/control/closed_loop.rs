@@ -100,7 +100,7 @@ impl ClosedLoop {
 
     fn sense(&mut self) {
         let sample = self.sensors.sample(&self.plant, self.time_us);
-        self.est = self.estimator.update(&sample);
+        self.est = *self.estimator.update(&sample);
     }
 
     /// [s] simulated time.

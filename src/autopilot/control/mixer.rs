@@ -45,6 +45,8 @@ pub struct Mixer {
     thrust_max_n: [f64; 4],
     /// [1/N] reciprocal of `thrust_max_n` (0 for a dead rotor).
     inv_thrust_max_n: [f64; 4],
+    /// [N] the smallest `thrust_max_n`: the room a roll/pitch spread must fit into.
+    room_n: f64,
     /// ESC command at thrust fraction `j/(CMD_TABLE_N−1)` (the inverted thrust curve).
     cmd_at_thrust: Box<[f64; CMD_TABLE_N]>,
 }
@@ -112,6 +114,7 @@ impl Mixer {
             cols,
             thrust_max_n,
             inv_thrust_max_n,
+            room_n: min4(&thrust_max_n),
             cmd_at_thrust,
         }
     }
@@ -140,7 +143,7 @@ impl Mixer {
         let (mut saturated_rp, mut thrust_changed) = (false, false);
         // 1. roll/pitch: if the spread does not fit, scale it down around the middle.
         let spread = max4(&rp) - min4(&rp);
-        let room = min4(tmax);
+        let room = self.room_n;
         if spread > room {
             saturated_rp = true;
             let k = room / spread;
@@ -182,10 +185,13 @@ impl Mixer {
         let mut rotor_thrust_n = [0.0; 4];
         for i in 0..4 {
             let o = out[i] + m[2][i] * tz * k;
-            let t = if o.is_finite() {
-                o.clamp(0.0, tmax[i])
-            } else {
+            // Finite o: clamp to [0, max] with plain comparisons (no NaN handling needed).
+            let t = if !o.is_finite() || o < 0.0 {
                 0.0
+            } else if o > tmax[i] {
+                tmax[i]
+            } else {
+                o
             };
             rotor_thrust_n[i] = t;
             motor_cmd[i] = self.command_for(t * self.inv_thrust_max_n[i]);
@@ -205,7 +211,13 @@ impl Mixer {
     /// thrust curve (no square root per rotor).
     #[inline]
     pub fn command_for(&self, thrust_fraction: f64) -> f64 {
-        let x = thrust_fraction.clamp(0.0, 1.0) * (CMD_TABLE_N - 1) as f64;
+        // Clamp with comparisons; NaN falls to 0 (no `f64::clamp` NaN/assert paths).
+        let u = if thrust_fraction > 0.0 {
+            thrust_fraction
+        } else {
+            0.0
+        };
+        let x = (if u < 1.0 { u } else { 1.0 }) * (CMD_TABLE_N - 1) as f64;
         // x is in 0..=CMD_TABLE_N-1 here: the 32-bit conversion is exact and cheaper than
         // the saturating f64 -> usize one.
         let j = (x as i32 as usize).min(CMD_TABLE_N - 2);
@@ -262,12 +274,32 @@ fn fit_shift(out: &[f64; 4], thr: &[f64; 4], tmax: &[f64; 4]) -> f64 {
     }
 }
 
+/// Larger of two finite numbers (one `maxsd`; `f64::max` adds NaN handling).
+#[inline(always)]
+fn fmax(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// Smaller of two finite numbers.
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
 fn max4(v: &[f64; 4]) -> f64 {
-    v[0].max(v[1]).max(v[2].max(v[3]))
+    fmax(fmax(v[0], v[1]), fmax(v[2], v[3]))
 }
 
 fn min4(v: &[f64; 4]) -> f64 {
-    v[0].min(v[1]).min(v[2].min(v[3]))
+    fmin(fmin(v[0], v[1]), fmin(v[2], v[3]))
 }
 
 #[cfg(test)]
