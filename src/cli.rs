@@ -68,6 +68,9 @@ pub struct SimArgs {
     /// Home spacing between vehicles [m] with --vehicles.
     #[arg(long, default_value_t = 10.0)]
     pub spacing: f64,
+    /// Simulated UTC at start, whole UNIX seconds (default: the host clock at start).
+    #[arg(long, value_name = "UNIX_SECONDS", allow_hyphen_values = true)]
+    pub start_time: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -166,6 +169,8 @@ struct BenchArgs {
 
 /// Parse arguments, set up tracing, run the subcommand.
 pub fn main() -> ExitCode {
+    // The default simulated UTC start is the host clock now, at process start.
+    quadsitl::sim::clock::host_utc_at_start_us();
     let cli = Cli::parse();
     tracing_subscriber::fmt()
         .with_env_filter(
@@ -212,7 +217,7 @@ fn sim_config(
     a: &SimArgs,
     default_speedup: f64,
 ) -> Result<quadsitl::sim::config::SimConfig, String> {
-    use quadsitl::sim::config::{parse_home, parse_wind, SimConfig};
+    use quadsitl::sim::config::{parse_home, parse_start_time, parse_wind, SimConfig};
     let airframe = quadsitl::world::Airframe::load(&a.airframe).map_err(|e| e.to_string())?;
     let mut cfg = SimConfig::new(airframe);
     if let Some(h) = &a.home {
@@ -220,6 +225,9 @@ fn sim_config(
     }
     if let Some(w) = &a.wind {
         cfg.wind = parse_wind(w)?;
+    }
+    if let Some(t) = &a.start_time {
+        cfg.utc_start_us = parse_start_time(t)?;
     }
     let speedup = a.speedup.unwrap_or(default_speedup);
     if !speedup.is_finite() || speedup < 0.0 {
@@ -518,6 +526,9 @@ fn cmd_mission_check(file: &std::path::Path, write: Option<PathBuf>) -> ExitCode
     outln!("estimated time: {:.1} s", s.time_s);
     if s.unbounded {
         outln!("note: the mission does not end on its own (LOITER_UNLIM or DO_JUMP repeat -1); figures cover one pass");
+    }
+    if s.waits_for_utc {
+        outln!("note: a NAV_DELAY waits for a UTC time of day; its wait (counted as 0 s) depends on --start-time");
     }
     if !s.lands {
         outln!("note: no LAND/RTL at the end: the vehicle will hold at the last item");

@@ -58,6 +58,7 @@ pub const HOME: GeoPoint = GeoPoint {
 pub fn status() -> VehicleStatus {
     VehicleStatus {
         time_us: 0,
+        utc_at_boot_us: None,
         armed: false,
         mode: FlightMode::Hold,
         landed: LandedState::OnGround,

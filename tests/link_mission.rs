@@ -341,6 +341,8 @@ fn failed_uploads_leave_the_stored_mission_untouched() {
         let (acks, texts, h) = failing_upload(bad);
         assert_eq!(acks, vec![expect]);
         assert_eq!(texts.len(), 1, "a STATUSTEXT says why: {texts:?}");
+        // ... naming the item: "mission rejected: item 1: latitude out of range".
+        assert!(texts[0].contains("item "), "{texts:?}");
         assert_eq!(
             h.veh.mission, stored,
             "stored mission untouched after {expect:?}"

@@ -138,3 +138,124 @@ fn a_critical_battery_turns_the_vehicle_home_and_an_emergency_lands_it() {
     assert!(why.contains("Emergency battery"), "{why}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Write a QGC WPL 110 mission (home at the lake shore, then `rows`, numbered from 1:
+/// `FRAME COMMAND P1 P2 P3 P4 LAT LON ALT`) into `dir`.
+fn wpl(dir: &std::path::Path, name: &str, rows: &[&str]) -> PathBuf {
+    let mut text = String::from(
+        "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t44.28913333\t20.44005278\t295.656\t1\n",
+    );
+    for (i, r) in rows.iter().enumerate() {
+        text.push_str(&format!(
+            "{}\t0\t{}\t1\n",
+            i + 1,
+            r.split_whitespace().collect::<Vec<_>>().join("\t")
+        ));
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// (t [s], altitude above home [m], vertical speed up [m/s]) of a `--state-log` file.
+fn climb_log(path: &std::path::Path) -> Vec<(f64, f64, f64)> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter_map(|l| {
+            let f: Vec<f64> = l.split(',').filter_map(|x| x.parse().ok()).collect();
+            (f.len() >= 7).then(|| (f[0] * 1e-6, -f[3], -f[6]))
+        })
+        .collect()
+}
+
+#[test]
+fn start_time_sets_the_utc_a_time_of_day_delay_waits_for() {
+    let dir = std::env::temp_dir().join(format!("quadsitl-utc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Take off to 5 m, hold until second 30 of the minute (UTC), land.
+    let m = wpl(
+        &dir,
+        "tod.waypoints",
+        &[
+            "3 22 0 0 0 NaN 0 0 5",
+            "2 93 -1 -1 -1 30 0 0 0",
+            "3 21 0 0 0 NaN 0 0 0",
+        ],
+    );
+    // 1699999980 s = 2023-11-14 22:13:00 UTC: the hold ends 30 s in; 10 s later, 20 s in.
+    let run = |start: &str, log: &str| {
+        let log = dir.join(log);
+        let (code, r, err) = fly(&[
+            m.to_str().unwrap(),
+            "--start-time",
+            start,
+            "--state-log",
+            log.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{r}\n{err}");
+        // The descent begins when the hold ends: the first time below 4.5 m after 5 m.
+        let trace = climb_log(&log);
+        let top = trace.iter().position(|s| s.1 > 4.9).unwrap();
+        let t_down = trace[top..].iter().find(|s| s.1 < 4.5).unwrap().0;
+        (std::fs::read(&log).unwrap(), t_down)
+    };
+    let (log_a, down_a) = run("1699999980", "a.csv");
+    let (_, down_b) = run("1699999990", "b.csv");
+    assert!(down_a > 30.0 && down_a < 32.0, "descent at {down_a} s");
+    assert!(
+        ((down_a - down_b) - 10.0).abs() < 0.2,
+        "{down_a} vs {down_b}"
+    );
+    // Same --start-time and --seed: the same flight, bit for bit.
+    let (log_c, _) = run("1699999980", "c.csv");
+    assert!(log_a == log_c, "two runs with the same start time differ");
+    // A bad value is refused with the option's name.
+    let (code, _, err) = fly(&[m.to_str().unwrap(), "--start-time", "noon"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--start-time \"noon\""), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn climb_and_descent_speed_changes_reach_the_controller() {
+    let dir = std::env::temp_dir().join(format!("quadsitl-vz-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Take off to 5 m; climb at 1 m/s straight up to 25 m; descend at 0.5 m/s to 15 m.
+    let m = wpl(
+        &dir,
+        "vz.waypoints",
+        &[
+            "3 22 0 0 0 NaN 0 0 5",
+            "2 178 2 1 -1 0 0 0 0",
+            "3 16 0 0 0 NaN 44.28913333 20.44005278 25",
+            "2 178 3 0.5 -1 0 0 0 0",
+            "3 16 0 0 0 NaN 44.28913333 20.44005278 15",
+            "3 21 0 0 0 NaN 0 0 0",
+        ],
+    );
+    let log = dir.join("vz.csv");
+    let (code, r, err) = fly(&[m.to_str().unwrap(), "--state-log", log.to_str().unwrap()]);
+    assert_eq!(code, 0, "{r}\n{err}");
+    let trace = climb_log(&log);
+    let top = trace.iter().position(|s| s.1 > 24.0).unwrap();
+    // Ground truth of the full closed loop (plant, sensors, estimator, controller), away
+    // from the ends of each leg: within 0.05 m/s of the override on average, 0.15 m/s at
+    // every 10 ms sample.
+    let window = |part: &[(f64, f64, f64)], lo: f64, hi: f64| -> Vec<f64> {
+        part.iter()
+            .filter(|s| s.1 > lo && s.1 < hi)
+            .map(|s| s.2)
+            .collect()
+    };
+    let up = window(&trace[..top], 9.0, 21.0);
+    let down: Vec<f64> = window(&trace[top..], 17.0, 23.0);
+    for (v, want, what) in [(&up, 1.0, "climb"), (&down, -0.5, "descent")] {
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let worst = v.iter().map(|x| (x - want).abs()).fold(0.0, f64::max);
+        assert!(v.len() > 500, "{what}: {} samples", v.len());
+        assert!((mean - want).abs() < 0.05, "{what}: mean {mean} m/s");
+        assert!(worst < 0.15, "{what}: worst {worst} m/s off");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -29,13 +29,16 @@ struct Bench {
 
 impl Bench {
     fn new() -> Self {
+        Self::with_config(SimConfig::new(Airframe::x650()))
+    }
+
+    fn with_config(cfg: SimConfig) -> Self {
         let rt = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(1)
             .enable_all()
             .build()
             .unwrap();
         let gcs = Gcs::new(255, 190, None);
-        let cfg = SimConfig::new(Airframe::x650());
         let mut v = build_vehicles(&cfg).remove(0);
         let lc = LinkConfig {
             sysid: 1,
@@ -247,4 +250,60 @@ fn a_ground_station_flies_a_mission_over_udp() {
     assert!(!hb
         .unwrap()
         .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
+}
+
+#[test]
+fn system_time_is_the_start_time_and_time_of_day_delays_are_checked_on_upload() {
+    let mut cfg = SimConfig::new(Airframe::x650());
+    cfg.utc_start_us = 1_700_000_000_000_000; // 2023-11-14 22:13:20 UTC
+    let mut b = Bench::with_config(cfg);
+    b.run(2.0);
+    // SYSTEM_TIME: UTC = --start-time + simulated time, in step with time_boot_ms.
+    let t =
+        b.rx.iter()
+            .rev()
+            .find_map(|r| match &r.msg {
+                MavMessage::SYSTEM_TIME(t) => Some(t.clone()),
+                _ => None,
+            })
+            .expect("SYSTEM_TIME streamed");
+    assert!(t.time_boot_ms > 0);
+    assert_eq!(
+        t.time_unix_usec,
+        1_700_000_000_000_000 + u64::from(t.time_boot_ms) * 1000
+    );
+    // A NAV_DELAY by time of day with hour 24 is refused: MAV_MISSION_INVALID_PARAM2,
+    // and a STATUSTEXT naming the item and the reason.
+    let (lat, lon) = b.home();
+    let mut delay = item(1, MavCmd::MAV_CMD_NAV_DELAY, 0, 0, 0.0);
+    if let MavMessage::MISSION_ITEM_INT(m) = &mut delay {
+        m.frame = MavFrame::MAV_FRAME_MISSION;
+        (m.param1, m.param2, m.param3, m.param4) = (-1.0, 24.0, 0.0, 0.0);
+    }
+    let items = [item(0, MavCmd::MAV_CMD_NAV_WAYPOINT, lat, lon, 15.0), delay];
+    b.rx.clear();
+    b.send(&MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+        target_system: 1,
+        target_component: 1,
+        count: items.len() as u16,
+        ..Default::default()
+    }));
+    for m in &items {
+        b.send(m);
+    }
+    let acks: Vec<MavMissionResult> =
+        b.rx.iter()
+            .filter_map(|r| match &r.msg {
+                MavMessage::MISSION_ACK(a) => Some(a.mavtype),
+                _ => None,
+            })
+            .collect();
+    assert_eq!(acks, vec![MavMissionResult::MAV_MISSION_INVALID_PARAM2]);
+    let texts = fake::texts(&b.rx);
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.starts_with("mission rejected: item 1: NAV_DELAY hour 24")),
+        "{texts:?}"
+    );
 }

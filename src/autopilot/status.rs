@@ -74,6 +74,9 @@ pub struct BatteryReport {
 pub struct VehicleStatus {
     /// [µs] simulated time since start.
     pub time_us: u64,
+    /// [µs since the UNIX epoch] simulated UTC at simulated time 0 (`--start-time`), so
+    /// UTC = this + simulated time; `None` = unknown.
+    pub utc_at_boot_us: Option<u64>,
     pub armed: bool,
     pub mode: FlightMode,
     pub landed: LandedState,
@@ -117,7 +120,8 @@ pub enum Event {
     Text { severity: u8, text: String },
     /// The current mission item changed.
     MissionCurrentChanged { seq: u16 },
-    /// A mission item was reached (every item, DO items included).
+    /// A mission item was reached (every item, DO items included; one held back by a
+    /// CONDITION_DELAY when it runs, or when it is skipped).
     MissionItemReached { seq: u16 },
     /// Mission state changed.
     MissionStateChanged(MissionState),

@@ -48,6 +48,8 @@ pub struct Autopilot {
     controller: Controller,
     navigator: Navigator,
     mission: Vec<MissionItem>,
+    /// [µs since the UNIX epoch] simulated UTC at simulated time 0; `None` = not set.
+    utc_start_us: Option<u64>,
     /// Local NED frame about the origin (where the vehicle booted); the estimate is in it.
     frame: LocalFrame,
     /// Local NED frame about home, in which the navigator works.
@@ -100,6 +102,7 @@ impl Autopilot {
         };
         let status = VehicleStatus {
             time_us: 0,
+            utc_at_boot_us: None,
             armed: false,
             mode: FlightMode::Hold,
             landed: LandedState::OnGround,
@@ -128,6 +131,7 @@ impl Autopilot {
             controller,
             navigator,
             mission: Vec::new(),
+            utc_start_us: None,
             frame,
             nav_frame: frame,
             home_offset_ned_m: Vec3::zeros(),
@@ -268,6 +272,7 @@ impl Autopilot {
     pub fn refresh_status(&mut self, accel_frd_m_s2: Vec3, load: f64) {
         let s = &mut self.status;
         s.time_us = self.now_us;
+        s.utc_at_boot_us = self.utc_start_us;
         s.landed = self.landed;
         s.system = if self.crashed {
             SystemState::Critical
@@ -289,6 +294,13 @@ impl Autopilot {
         s.battery = self.battery;
         s.load = load;
         self.sync_status();
+    }
+
+    /// Set the simulated UTC clock: UTC = `unix_us` [µs since the UNIX epoch] + simulated
+    /// time. The navigator's NAV_DELAY by time of day and SYSTEM_TIME read it.
+    pub fn set_utc_start_us(&mut self, unix_us: u64) {
+        self.utc_start_us = Some(unix_us);
+        self.navigator.set_utc_start_us(unix_us);
     }
 
     /// Queue a STATUSTEXT-worthy message from outside the autopilot (e.g. the runner).

@@ -326,7 +326,12 @@ impl MissionProtocol {
             }
             return;
         }
-        let item = w.to_item().and_then(|it| v.validate_item(&it).map(|_| it));
+        let item = w.to_item().and_then(|it| {
+            v.validate_item(&it).map(|_| it).map_err(|e| ItemError {
+                reason: format!("item {}: {}", w.seq, e.reason),
+                ..e
+            })
+        });
         match item {
             Err(e) => {
                 self.upload = None;

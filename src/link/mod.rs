@@ -127,6 +127,7 @@ pub(crate) fn test_status() -> crate::autopilot::status::VehicleStatus {
     };
     VehicleStatus {
         time_us: 0,
+        utc_at_boot_us: None,
         armed: false,
         mode: FlightMode::Hold,
         landed: LandedState::OnGround,

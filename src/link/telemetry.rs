@@ -338,10 +338,11 @@ pub fn servo_output_raw(s: &VehicleStatus, now_us: u64) -> MavMessage {
     })
 }
 
-/// SYSTEM_TIME: boot time from the sim clock; no UNIX time (0 = unknown).
-pub fn system_time(now_us: u64) -> MavMessage {
+/// SYSTEM_TIME: boot time from the sim clock; UNIX time from the simulated UTC clock
+/// (`--start-time` + simulated time; 0 = unknown when it is not set).
+pub fn system_time(s: &VehicleStatus, now_us: u64) -> MavMessage {
     MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
-        time_unix_usec: 0,
+        time_unix_usec: s.utc_at_boot_us.map_or(0, |t| t.saturating_add(now_us)),
         time_boot_ms: boot_ms(now_us),
     })
 }
@@ -396,7 +397,7 @@ pub fn encode_stream(
         Stream::Altitude => altitude(s, now_us),
         Stream::HighresImu => highres_imu(s, now_us),
         Stream::ServoOutputRaw => servo_output_raw(s, now_us),
-        Stream::SystemTime => system_time(now_us),
+        Stream::SystemTime => system_time(s, now_us),
         Stream::MissionCurrent => mission_current(s),
     })
 }
@@ -515,6 +516,20 @@ mod tests {
             panic!()
         };
         assert_eq!(g.hdg, 5730); // 1 rad = 57.30°
+    }
+
+    #[test]
+    fn system_time_is_the_simulated_utc() {
+        let mut s = super::super::test_status();
+        let MavMessage::SYSTEM_TIME(t) = system_time(&s, 2_500_000) else {
+            panic!()
+        };
+        assert_eq!((t.time_unix_usec, t.time_boot_ms), (0, 2500));
+        s.utc_at_boot_us = Some(1_700_000_000_000_000);
+        let MavMessage::SYSTEM_TIME(t) = system_time(&s, 2_500_000) else {
+            panic!()
+        };
+        assert_eq!(t.time_unix_usec, 1_700_000_002_500_000);
     }
 
     #[test]

@@ -3,9 +3,24 @@
 //! The simulation clock is an integer count of microseconds, advanced in fixed physics
 //! steps, so the same inputs give the same times bit for bit. Everything else (control
 //! stages, telemetry, protocol timeouts) reads it. Only [`Pacer`] looks at the wall clock,
-//! and only to decide how long to sleep.
+//! to decide how long to sleep, and [`host_utc_at_start_us`], once, for the default of
+//! the simulated UTC clock (`--start-time`): simulated UTC = that start + simulated time.
 
-use std::time::{Duration, Instant};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+/// [µs since the UNIX epoch] the host's wall clock when this was first called — the
+/// process start, as the CLI calls it first thing — and the same value every call after,
+/// so every vehicle of the process shares one UTC start. 0 if the host clock is before
+/// 1970.
+pub fn host_utc_at_start_us() -> u64 {
+    static START: OnceLock<u64> = OnceLock::new();
+    *START.get_or_init(|| {
+        SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map_or(0, |d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX))
+    })
+}
 
 /// The process's one simulation clock.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -158,6 +173,14 @@ mod tests {
         assert_eq!(c.now_s(), 2.5);
         assert_eq!(SimClock::from_rate_hz(f64::NAN).step_us(), 1000);
         assert_eq!(SimClock::from_rate_hz(400.0).step_us(), 2500);
+    }
+
+    #[test]
+    fn host_utc_start_is_read_once() {
+        let a = host_utc_at_start_us();
+        // After 2020-01-01 and the same on every call.
+        assert!(a > 1_577_836_800_000_000, "{a}");
+        assert_eq!(host_utc_at_start_us(), a);
     }
 
     #[test]

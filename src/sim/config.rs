@@ -4,6 +4,7 @@
 use crate::autopilot::command::GeoPoint;
 use crate::geo::LocalFrame;
 use crate::link::LinkSpec;
+use crate::sim::clock::host_utc_at_start_us;
 use crate::world::{Airframe, PlantConfig, WindConfig};
 use crate::Vec3;
 
@@ -34,6 +35,11 @@ pub struct SimConfig {
     pub links: Vec<LinkSpec>,
     /// Simulated seconds per wall second; 0 = unpaced.
     pub speedup: f64,
+    /// [µs since the UNIX epoch] simulated UTC at simulated time 0, shared by every
+    /// vehicle (`--start-time`; default the host's wall clock when the process started,
+    /// [`host_utc_at_start_us`]). Simulated UTC = this + simulated time, so a given start
+    /// and seed fly the same flight.
+    pub utc_start_us: u64,
 }
 
 impl SimConfig {
@@ -50,6 +56,7 @@ impl SimConfig {
             spacing_m: 10.0,
             links: Vec::new(),
             speedup: 1.0,
+            utc_start_us: host_utc_at_start_us(),
         }
     }
 
@@ -147,6 +154,23 @@ pub fn parse_wind(s: &str) -> Result<WindConfig, String> {
     })
 }
 
+/// [s] latest `--start-time`: 9999-12-31T23:59:59Z.
+const START_TIME_MAX_S: u64 = 253_402_300_799;
+
+/// Parse `--start-time UNIX_SECONDS` (whole seconds since 1970-01-01T00:00:00Z, as
+/// ArduPilot SITL's option of the same name) into [µs since the UNIX epoch].
+pub fn parse_start_time(s: &str) -> Result<u64, String> {
+    let secs: u64 = s.trim().parse().map_err(|e| {
+        format!("--start-time {s:?}: expected whole UNIX seconds (e.g. 1700000000): {e}")
+    })?;
+    if secs > START_TIME_MAX_S {
+        return Err(format!(
+            "--start-time {s:?}: after 9999-12-31T23:59:59Z ({START_TIME_MAX_S})"
+        ));
+    }
+    Ok(secs * 1_000_000)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,6 +183,31 @@ mod tests {
         assert!(parse_home("1,2").unwrap_err().contains("expected 3"));
         assert!(parse_home("1,x,2").is_err());
         assert!(parse_home("nan,1,2").unwrap_err().contains("not a finite"));
+    }
+
+    #[test]
+    fn start_time_is_whole_unix_seconds() {
+        assert_eq!(parse_start_time("1700000000"), Ok(1_700_000_000_000_000));
+        assert_eq!(parse_start_time("0"), Ok(0));
+        assert_eq!(
+            parse_start_time("253402300799"),
+            Ok(253_402_300_799_000_000)
+        );
+        assert!(parse_start_time("253402300800")
+            .unwrap_err()
+            .contains("after 9999-12-31"));
+        for bad in ["-1", "1.5", "", "noon"] {
+            let e = parse_start_time(bad).unwrap_err();
+            assert!(
+                e.starts_with("--start-time") && e.contains("whole UNIX seconds"),
+                "{e}"
+            );
+        }
+        // The default is the host clock at process start, the same for every config.
+        assert_eq!(
+            SimConfig::new(crate::world::Airframe::x650()).utc_start_us,
+            host_utc_at_start_us()
+        );
     }
 
     #[test]

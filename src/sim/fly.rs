@@ -80,6 +80,7 @@ pub fn fly(
 ) -> Result<FlyReport, String> {
     let wall_start = Instant::now();
     let mut v = SimVehicle::new(&cfg.airframe, cfg.home, cfg.plant_config(0), cfg.sysid);
+    v.autopilot.set_utc_start_us(cfg.utc_start_us);
     if let Err((seq, e)) = v.autopilot.replace_mission(items.clone()) {
         let n = numbers
             .get(usize::from(seq))

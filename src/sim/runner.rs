@@ -64,12 +64,14 @@ pub fn thread_split(n: usize) -> (usize, usize) {
 pub fn build_vehicles(cfg: &SimConfig) -> Vec<SimVehicle> {
     (0..cfg.vehicles)
         .map(|i| {
-            SimVehicle::new(
+            let mut v = SimVehicle::new(
                 &cfg.airframe,
                 cfg.home_of(i),
                 cfg.plant_config(i),
                 sysid_of(cfg.sysid, i),
-            )
+            );
+            v.autopilot.set_utc_start_us(cfg.utc_start_us);
+            v
         })
         .collect()
 }

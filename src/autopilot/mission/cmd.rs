@@ -12,13 +12,20 @@ pub const NAV_RETURN_TO_LAUNCH: u16 = 20;
 pub const NAV_LAND: u16 = 21;
 /// MAV_CMD_NAV_TAKEOFF: z = takeoff altitude (not set = `MIS_TAKEOFF_ALT`), p4 yaw [deg].
 pub const NAV_TAKEOFF: u16 = 22;
-/// MAV_CMD_NAV_DELAY: p1 delay [s] (time-of-day form, p1 = -1, is refused).
+/// MAV_CMD_NAV_DELAY: hold position for p1 [s]; or, with p1 = -1, until the next UTC
+/// instant matching p2 hour (0..23, -1 = any), p3 minute (0..59, -1 = any), p4 second
+/// (0..59) on the simulated UTC clock ([`super::delay`]).
 pub const NAV_DELAY: u16 = 93;
-/// MAV_CMD_CONDITION_DELAY: p1 delay [s].
+/// MAV_CMD_CONDITION_DELAY: p1 delay [s]. Does not hold the vehicle: the DO items after
+/// it, up to the next NAV item, run p1 seconds after it begins while the vehicle flies
+/// on; those not run when that NAV item is reached are skipped (still reported reached),
+/// as ArduPilot's AP_Mission drops the rest of a do stream when the next nav command
+/// starts. See `navigator::deferred`.
 pub const CONDITION_DELAY: u16 = 112;
 /// MAV_CMD_DO_JUMP: p1 target item (0-based index in the stored mission), p2 repeat count.
 pub const DO_JUMP: u16 = 177;
-/// MAV_CMD_DO_CHANGE_SPEED: p1 speed type, p2 speed [m/s] (-1 no change, -2 default).
+/// MAV_CMD_DO_CHANGE_SPEED: p1 speed type (0 airspeed, 1 ground speed: cruise; 2 climb,
+/// 3 descent: vertical speeds of legs), p2 speed [m/s] (-1 no change, -2 default).
 pub const DO_CHANGE_SPEED: u16 = 178;
 /// MAV_CMD_DO_SET_HOME: p1 1 = current position, 0 = the item's position.
 pub const DO_SET_HOME: u16 = 179;
@@ -46,7 +53,7 @@ pub enum ItemKind {
     Nav,
     /// Acts at once when it becomes current (DO_*, payload).
     Do,
-    /// Waits (CONDITION_*).
+    /// Holds back the DO items after it until met (CONDITION_*); the vehicle flies on.
     Condition,
 }
 

@@ -2,6 +2,7 @@
 //! (QGroundControl `.plan`, QGC WPL 110).
 
 pub mod cmd;
+pub mod delay;
 pub mod file;
 pub mod item;
 pub mod sequence;

@@ -2,6 +2,7 @@
 //! checks run when a mission is loaded from a file or uploaded over MAVLink.
 
 use super::cmd::{self, ItemKind};
+use super::delay::{NavDelay, TimeOfDay};
 use super::item::{ItemError, ItemErrorKind, MissionFrame, MissionItem};
 
 impl MissionItem {
@@ -47,6 +48,51 @@ impl MissionItem {
             MissionFrame::GlobalRelativeAlt => Some(z + home_alt_amsl_m),
             MissionFrame::Mission => None,
         }
+    }
+}
+
+impl MissionItem {
+    /// What this NAV_DELAY waits for: param 1 ≥ 0 seconds, or param 1 = -1 and a UTC time
+    /// of day — param 2 hour 0..23, param 3 minute 0..59 (each -1 or not set = any),
+    /// param 4 second 0..59 (required). Whole numbers only. The error names the param.
+    pub fn nav_delay(&self) -> Result<NavDelay, ItemError> {
+        let d = required(self, 1)?;
+        if d >= 0.0 {
+            return Ok(NavDelay::For { delay_s: d });
+        }
+        if d != -1.0 {
+            return Err(invalid(
+                1,
+                format!("NAV_DELAY delay {d} s: must be >= 0, or -1 for a time of day"),
+            ));
+        }
+        let field =
+            |n: u8, what: &str, max: u8, may_ignore: bool| -> Result<Option<u8>, ItemError> {
+                let ignore = if may_ignore {
+                    format!(" (-1 = any {what})")
+                } else {
+                    String::new()
+                };
+                match self.param(n) {
+                    None | Some(-1.0) if may_ignore => Ok(None),
+                    None => Err(invalid(
+                        n,
+                        format!("NAV_DELAY by time of day needs the {what} in param{n} (not set)"),
+                    )),
+                    Some(v) if v.fract() != 0.0 || !(0.0..=f64::from(max)).contains(&v) => Err(
+                        invalid(n, format!("NAV_DELAY {what} {v} outside 0..{max}{ignore}")),
+                    ),
+                    Some(v) => Ok(Some(v as u8)),
+                }
+            };
+        let hour = field(2, "hour", 23, true)?;
+        let minute = field(3, "minute", 59, true)?;
+        let second = field(4, "second", 59, false)?.unwrap_or(0);
+        Ok(NavDelay::Until(TimeOfDay {
+            hour,
+            minute,
+            second,
+        }))
     }
 }
 
@@ -136,13 +182,7 @@ pub fn validate_item(it: &MissionItem) -> Result<(), ItemError> {
         cmd::NAV_TAKEOFF => needs_global()?,
         cmd::NAV_LAND | cmd::NAV_RETURN_TO_LAUNCH => {}
         cmd::NAV_DELAY => {
-            let d = required(it, 1)?;
-            if d < 0.0 {
-                return Err(invalid(
-                    1,
-                    "NAV_DELAY by time of day (param1 -1) is not supported".into(),
-                ));
-            }
+            it.nav_delay()?;
         }
         cmd::CONDITION_DELAY => {
             required(it, 1)?;
@@ -165,7 +205,20 @@ pub fn validate_item(it: &MissionItem) -> Result<(), ItemError> {
             }
         }
         cmd::DO_CHANGE_SPEED => {
-            required(it, 2)?;
+            let kind = it.param(1).unwrap_or(1.0);
+            if !matches!(kind, 0.0 | 1.0 | 2.0 | 3.0) {
+                return Err(invalid(
+                    1,
+                    format!("DO_CHANGE_SPEED speed type {kind} is not 0 (airspeed), 1 (ground speed), 2 (climb) or 3 (descent)"),
+                ));
+            }
+            let v = required(it, 2)?;
+            if v < 0.0 && v != -1.0 && v != -2.0 {
+                return Err(invalid(
+                    2,
+                    format!("DO_CHANGE_SPEED speed {v} m/s: must be >= 0, -1 (no change) or -2 (default)"),
+                ));
+            }
         }
         cmd::DO_SET_HOME => {
             if it.param(1) != Some(1.0) {
@@ -301,6 +354,9 @@ mod tests {
             nopos(cmd::CONDITION_DELAY, s(3.0), n),
             nopos(cmd::DO_JUMP, s(0.0), s(2.0)),
             nopos(cmd::DO_CHANGE_SPEED, s(1.0), s(5.0)),
+            nopos(cmd::DO_CHANGE_SPEED, s(2.0), s(1.5)),
+            nopos(cmd::DO_CHANGE_SPEED, s(3.0), s(-2.0)),
+            nopos(cmd::DO_CHANGE_SPEED, n, s(-1.0)),
             nopos(cmd::DO_SET_HOME, s(1.0), n),
             pos(cmd::DO_SET_HOME, s(0.0)),
             nopos(cmd::DO_MOUNT_CONTROL, s(-45.0), n),
@@ -322,8 +378,16 @@ mod tests {
             ),
             (pos(cmd::NAV_LOITER_TIME, n), ItemErrorKind::InvalidParam(1)),
             (
-                nopos(cmd::NAV_DELAY, s(-1.0), n),
+                nopos(cmd::NAV_DELAY, s(-3.0), n),
                 ItemErrorKind::InvalidParam(1),
+            ),
+            (
+                nopos(cmd::DO_CHANGE_SPEED, s(4.0), s(5.0)),
+                ItemErrorKind::InvalidParam(1),
+            ),
+            (
+                nopos(cmd::DO_CHANGE_SPEED, s(2.0), s(-3.0)),
+                ItemErrorKind::InvalidParam(2),
             ),
             (
                 nopos(cmd::CONDITION_DELAY, n, n),
@@ -399,5 +463,109 @@ mod tests {
         );
         let (seq, e) = validate_mission(&[wp, jump(1.0)]).unwrap_err();
         assert_eq!((seq, e.kind), (1, ItemErrorKind::InvalidSequence));
+    }
+
+    fn nav_delay(p: [f64; 4]) -> MissionItem {
+        item(
+            cmd::NAV_DELAY,
+            MissionFrame::Mission,
+            [
+                Some(p[0]),
+                Some(p[1]),
+                Some(p[2]),
+                Some(p[3]),
+                None,
+                None,
+                None,
+            ],
+        )
+    }
+
+    #[test]
+    fn nav_delay_by_time_of_day_is_accepted_in_range() {
+        use crate::autopilot::mission::delay::{NavDelay, TimeOfDay};
+        let tod = |hour, minute, second| {
+            NavDelay::Until(TimeOfDay {
+                hour,
+                minute,
+                second,
+            })
+        };
+        assert_eq!(
+            nav_delay([-1.0, 23.0, 59.0, 59.0]).nav_delay(),
+            Ok(tod(Some(23), Some(59), 59))
+        );
+        assert_eq!(
+            nav_delay([-1.0, -1.0, 30.0, 0.0]).nav_delay(),
+            Ok(tod(None, Some(30), 0))
+        );
+        assert_eq!(
+            nav_delay([-1.0, -1.0, -1.0, 0.0]).nav_delay(),
+            Ok(tod(None, None, 0))
+        );
+        // Hour and minute not set (NaN) = ignored, as -1.
+        let mut it = nav_delay([-1.0, 0.0, 0.0, 12.0]);
+        it.params[1] = None;
+        it.params[2] = None;
+        assert_eq!(it.nav_delay(), Ok(tod(None, None, 12)));
+        assert_eq!(
+            nav_delay([2.5, 0.0, 0.0, 0.0]).nav_delay(),
+            Ok(NavDelay::For { delay_s: 2.5 })
+        );
+    }
+
+    #[test]
+    fn nav_delay_by_time_of_day_out_of_range_is_refused_with_item_number() {
+        let wp = MissionItem::waypoint(44.3, 20.4, 30.0);
+        let cases = [
+            (
+                [-1.0, 24.0, 0.0, 0.0],
+                2,
+                "NAV_DELAY hour 24 outside 0..23 (-1 = any hour)",
+            ),
+            (
+                [-1.0, 12.5, 0.0, 0.0],
+                2,
+                "NAV_DELAY hour 12.5 outside 0..23 (-1 = any hour)",
+            ),
+            (
+                [-1.0, -2.0, 0.0, 0.0],
+                2,
+                "NAV_DELAY hour -2 outside 0..23 (-1 = any hour)",
+            ),
+            (
+                [-1.0, 3.0, 60.0, 0.0],
+                3,
+                "NAV_DELAY minute 60 outside 0..59 (-1 = any minute)",
+            ),
+            (
+                [-1.0, 3.0, 7.0, 60.0],
+                4,
+                "NAV_DELAY second 60 outside 0..59",
+            ),
+            (
+                [-1.0, 3.0, 7.0, -1.0],
+                4,
+                "NAV_DELAY second -1 outside 0..59",
+            ),
+            (
+                [-1.5, 3.0, 7.0, 0.0],
+                1,
+                "NAV_DELAY delay -1.5 s: must be >= 0, or -1 for a time of day",
+            ),
+        ];
+        for (p, n, reason) in cases {
+            let (seq, e) = validate_mission(&[wp.clone(), wp.clone(), nav_delay(p)]).unwrap_err();
+            assert_eq!((seq, e.kind), (2, ItemErrorKind::InvalidParam(n)), "{p:?}");
+            assert_eq!(e.reason, reason);
+        }
+        let mut it = nav_delay([-1.0, 3.0, 7.0, 0.0]);
+        it.params[3] = None;
+        let e = validate_item(&it).unwrap_err();
+        assert_eq!(e.kind, ItemErrorKind::InvalidParam(4));
+        assert_eq!(
+            e.reason,
+            "NAV_DELAY by time of day needs the second in param4 (not set)"
+        );
     }
 }

@@ -1,4 +1,5 @@
-//! Small geometric rules of the navigator: corner speeds, braking points, leg headings.
+//! Small geometric rules of the navigator: corner speeds, braking points, leg headings,
+//! the along-leg speed that respects the vertical speed limits.
 
 use crate::Vec3;
 
@@ -34,6 +35,27 @@ pub fn leg_yaw_rad(from: &Vec3, to: &Vec3) -> Option<f64> {
     (d.xy().norm() > 2.0).then(|| d.y.atan2(d.x))
 }
 
+/// [m/s] speed along the leg `from → to` (NED): `cruise_m_s`, lowered so that the climb
+/// rate stays ≤ `up_m_s` and the descent rate ≤ `down_m_s` — on a leg whose unit
+/// direction has vertical part u_z the vertical speed is v·|u_z|, so v ≤ up / |u_z| when
+/// climbing (u_z < 0, NED) and v ≤ down / u_z when descending. The horizontal speed drops
+/// in proportion (the vehicle stays on the line), as PX4's auto modes scale the whole
+/// velocity to meet `MPC_Z_V_AUTO_UP/DN`. A level or zero-length leg gives `cruise_m_s`.
+pub fn leg_speed_m_s(from: &Vec3, to: &Vec3, cruise_m_s: f64, up_m_s: f64, down_m_s: f64) -> f64 {
+    let d = to - from;
+    let len = d.norm();
+    if len < 1e-9 {
+        return cruise_m_s;
+    }
+    let uz = d.z / len;
+    let limit = if uz < 0.0 { up_m_s } else { down_m_s };
+    if uz.abs() < 1e-12 {
+        cruise_m_s
+    } else {
+        cruise_m_s.min(limit.max(0.0) / uz.abs())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -61,5 +83,34 @@ mod tests {
             leg_yaw_rad(&Vec3::zeros(), &Vec3::new(0.0, 0.0, -10.0)),
             None
         );
+    }
+
+    #[test]
+    fn leg_speed_meets_the_vertical_limits() {
+        let o = Vec3::zeros();
+        // Level: cruise.
+        assert_eq!(
+            leg_speed_m_s(&o, &Vec3::new(100.0, 0.0, 0.0), 10.0, 1.0, 0.5),
+            10.0
+        );
+        // Straight up at 1 m/s, straight down at 0.5 m/s.
+        assert!(
+            (leg_speed_m_s(&o, &Vec3::new(0.0, 0.0, -20.0), 10.0, 1.0, 0.5) - 1.0).abs() < 1e-12
+        );
+        assert!(
+            (leg_speed_m_s(&o, &Vec3::new(0.0, 0.0, 20.0), 10.0, 1.0, 0.5) - 0.5).abs() < 1e-12
+        );
+        // 45° climb: v·sin 45° = 1 m/s.
+        let v = leg_speed_m_s(&o, &Vec3::new(30.0, 0.0, -30.0), 10.0, 1.0, 0.5);
+        assert!(
+            (v * std::f64::consts::FRAC_1_SQRT_2 - 1.0).abs() < 1e-12,
+            "{v}"
+        );
+        // A shallow climb the limit does not bind: cruise.
+        assert_eq!(
+            leg_speed_m_s(&o, &Vec3::new(100.0, 0.0, -5.0), 10.0, 3.0, 1.5),
+            10.0
+        );
+        assert_eq!(leg_speed_m_s(&o, &o, 7.0, 1.0, 1.0), 7.0);
     }
 }

@@ -2,6 +2,7 @@
 
 use super::{guidance, AfterClimb, AfterFly, Ctx, Navigator, Step};
 use crate::autopilot::command::GeoPoint;
+use crate::autopilot::mission::delay::{utc_hms, NavDelay};
 use crate::autopilot::mission::sequence::Jump;
 use crate::autopilot::mission::{cmd, MissionItem};
 use crate::autopilot::status::{Event, MissionState};
@@ -10,9 +11,13 @@ use crate::autopilot::status::{Event, MissionState};
 const INFO: u8 = 6;
 
 impl Navigator {
-    /// Send MISSION_ITEM_REACHED for the current item (once per visit).
-    pub(super) fn reached(&mut self) {
+    /// Send MISSION_ITEM_REACHED for the current item (once per visit). A NAV item first
+    /// ends the DO items a CONDITION_DELAY still holds back (run if due, else skipped).
+    pub(super) fn reached(&mut self, c: &Ctx) {
         if !self.reached_sent {
+            if self.current_is_nav() {
+                self.finish_deferred(c);
+            }
             self.reached_sent = true;
             self.pending.push(Event::MissionItemReached {
                 seq: self.current as u16,
@@ -20,9 +25,16 @@ impl Navigator {
         }
     }
 
+    fn current_is_nav(&self) -> bool {
+        self.items
+            .get(self.current)
+            .and_then(|it| cmd::kind(it.command))
+            == Some(cmd::ItemKind::Nav)
+    }
+
     /// The current item is done: reached, then the next (following DO_JUMP), or complete.
     pub(super) fn advance(&mut self, c: &Ctx) {
-        self.reached();
+        self.reached(c);
         let next = match self.jumps.reach(&self.items, self.current) {
             Jump::To(t) => t,
             Jump::Done => self.current + 1,
@@ -56,13 +68,13 @@ impl Navigator {
     }
 
     /// The place of the next item the vehicle will fly through without stopping, if the
-    /// current item is passed at speed (look-ahead across DO items and taken jumps).
+    /// current item is passed at speed (look-ahead across DO and CONDITION items, which
+    /// do not stop the vehicle, and taken jumps).
     fn next_through_point(&self, c: &Ctx) -> Option<GeoPoint> {
         let mut i = self.current + 1;
         for _ in 0..64 {
             let it = self.items.get(i)?;
             match cmd::kind(it.command)? {
-                cmd::ItemKind::Condition => return None,
                 cmd::ItemKind::Do if it.command == cmd::DO_JUMP => {
                     let target = it.param(1).unwrap_or(0.0) as usize;
                     let repeat = it.param(2).unwrap_or(0.0);
@@ -73,7 +85,7 @@ impl Navigator {
                         i + 1
                     };
                 }
-                cmd::ItemKind::Do => i += 1,
+                cmd::ItemKind::Do | cmd::ItemKind::Condition => i += 1,
                 cmd::ItemKind::Nav if Self::is_waypoint_like(it) => {
                     return Self::item_point(c, it, c.geo.alt_amsl_m);
                 }
@@ -89,6 +101,15 @@ impl Navigator {
             self.advance(c);
             return;
         };
+        let kind = cmd::kind(it.command);
+        let held_back = it.command == cmd::CONDITION_DELAY
+            || (kind == Some(cmd::ItemKind::Do)
+                && it.command != cmd::DO_JUMP
+                && self.deferred.pending());
+        if held_back {
+            self.defer_current(c);
+            return;
+        }
         let home = c.frame.home();
         let yaw_rad = it.param(4).map(f64::to_radians);
         let from = self.leg_from.unwrap_or(c.geo);
@@ -166,7 +187,7 @@ impl Navigator {
                 }
             }
             cmd::NAV_RETURN_TO_LAUNCH => self.start_rtl(c),
-            cmd::NAV_DELAY | cmd::CONDITION_DELAY => {
+            cmd::NAV_DELAY => {
                 let at = self.leg_from.unwrap_or_else(|| {
                     c.frame.to_geo(&guidance::braking_point(
                         &c.pos,
@@ -174,39 +195,49 @@ impl Navigator {
                         self.cfg.acc_hor_m_s2,
                     ))
                 });
-                let delay_s = it.param(1).unwrap_or(0.0).max(0.0);
-                let until_us = c.now_us.saturating_add((delay_s * 1e6) as u64);
+                let wait_us = self.nav_delay_us(c, &it);
                 self.step = Step::Wait {
-                    until_us,
+                    until_us: c.now_us.saturating_add(wait_us),
                     at,
                     yaw_rad: None,
                     then_next: true,
                 };
             }
-            cmd::DO_CHANGE_SPEED => {
-                let kind = it.param(1).unwrap_or(1.0);
-                match it.param(2) {
-                    Some(v) if kind >= 2.0 => {
-                        self.text(INFO, format!("DO_CHANGE_SPEED: vertical speed {v} m/s not applied (auto climb/descent speeds are parameters)"));
-                    }
-                    Some(v) if v > 0.0 => {
-                        self.cruise_override_m_s = Some(v);
-                        self.text(INFO, format!("DO_CHANGE_SPEED: cruise {v} m/s"));
-                    }
-                    Some(-2.0) => {
-                        self.cruise_override_m_s = None;
-                        self.text(
-                            INFO,
-                            format!(
-                                "DO_CHANGE_SPEED: cruise back to default {} m/s",
-                                self.cfg.cruise_m_s
-                            ),
-                        );
-                    }
-                    _ => {}
-                }
+            cmd::DO_JUMP => self.step = Step::Next,
+            _ => {
+                self.do_item(c, &it);
                 self.step = Step::Next;
             }
+        }
+    }
+
+    /// [µs] how long a NAV_DELAY holds: param 1 seconds, or until the next UTC instant
+    /// matching its time of day (said in a STATUSTEXT).
+    fn nav_delay_us(&mut self, c: &Ctx, it: &MissionItem) -> u64 {
+        match it.nav_delay() {
+            Ok(NavDelay::For { delay_s }) => (delay_s.max(0.0) * 1e6) as u64,
+            Ok(NavDelay::Until(t)) => {
+                let wait_us = t.wait_us(c.utc_us);
+                let (h, m, s) = utc_hms(c.utc_us.saturating_add(wait_us));
+                self.text(
+                    INFO,
+                    format!(
+                        "NAV_DELAY: holding until {h:02}:{m:02}:{s:02} UTC ({:.0} s)",
+                        wait_us as f64 * 1e-6
+                    ),
+                );
+                wait_us
+            }
+            // Refused by validation; nothing to wait for.
+            Err(_) => 0,
+        }
+    }
+
+    /// Carry out a DO item (at once, or when a CONDITION_DELAY lets it through).
+    pub(super) fn do_item(&mut self, c: &Ctx, it: &MissionItem) {
+        let home = c.frame.home();
+        match it.command {
+            cmd::DO_CHANGE_SPEED => self.change_speed(it),
             cmd::DO_SET_HOME => {
                 let p = if it.param(1) == Some(1.0) {
                     Some(c.geo)
@@ -230,13 +261,11 @@ impl Navigator {
                         ),
                     );
                 }
-                self.step = Step::Next;
             }
-            cmd::DO_JUMP => self.step = Step::Next,
+            cmd::DO_JUMP => {}
             _ => {
-                let t = payload_text(&it);
+                let t = payload_text(it);
                 self.text(INFO, t);
-                self.step = Step::Next;
             }
         }
     }

@@ -12,14 +12,22 @@
 //!   `NAV_MC_ALT_RAD` vertically; then its hold time (param 1) runs on the simulated clock.
 //! * Positions are kept as [`GeoPoint`]s and converted through the caller's
 //!   [`LocalFrame`] every tick, so a home change (DO_SET_HOME → a new frame) is harmless.
+//! * Legs are flown at the cruise speed, lowered so that the climb or descent rate stays
+//!   at the auto vertical speeds ([`guidance::leg_speed_m_s`]); DO_CHANGE_SPEED overrides
+//!   any of the three (`speed.rs`).
+//! * NAV_DELAY holds position for param 1 seconds, or until a UTC time of day on the
+//!   simulated UTC clock ([`Navigator::set_utc_start_us`]); CONDITION_DELAY does not
+//!   hold the vehicle: it holds back the DO items after it (`deferred.rs`).
 //!
 //! The navigator knows nothing of arming: the commander decides when to call it.
 
+mod deferred;
 pub mod guidance;
 mod items;
 pub mod params;
 pub mod point_mass;
 mod run;
+mod speed;
 
 pub use params::{NavConfig, PARAMS};
 
@@ -142,16 +150,19 @@ struct Ctx<'a> {
     geo: GeoPoint,
     /// [µs] simulated time.
     now_us: u64,
+    /// [µs since the UNIX epoch] simulated UTC.
+    utc_us: u64,
 }
 
 impl<'a> Ctx<'a> {
-    fn new(est: &StateEstimate, frame: &'a LocalFrame, now_us: u64) -> Self {
+    fn new(est: &StateEstimate, frame: &'a LocalFrame, now_us: u64, utc_start_us: u64) -> Self {
         Self {
             frame,
             pos: est.pos_ned_m,
             vel: est.vel_ned_m_s,
             geo: frame.to_geo(&est.pos_ned_m),
             now_us,
+            utc_us: utc_start_us.saturating_add(now_us),
         }
     }
 
@@ -178,6 +189,14 @@ pub struct Navigator {
     reached_sent: bool,
     /// [m/s] DO_CHANGE_SPEED override of the cruise speed.
     cruise_override_m_s: Option<f64>,
+    /// [m/s] DO_CHANGE_SPEED (speed type 2) override of the climb speed of legs.
+    up_override_m_s: Option<f64>,
+    /// [m/s] DO_CHANGE_SPEED (speed type 3) override of the descent speed of legs.
+    down_override_m_s: Option<f64>,
+    /// DO items held back by a CONDITION_DELAY.
+    deferred: deferred::Deferred,
+    /// [µs since the UNIX epoch] simulated UTC at simulated time 0.
+    utc_start_us: u64,
     /// The caller reports touchdowns ([`Navigator::set_landed`]); the navigator's own
     /// stillness check is then off.
     land_detector_external: bool,
@@ -209,6 +228,10 @@ impl Navigator {
             leg_from: None,
             reached_sent: false,
             cruise_override_m_s: None,
+            up_override_m_s: None,
+            down_override_m_s: None,
+            deferred: deferred::Deferred::default(),
+            utc_start_us: 0,
             land_detector_external: false,
             on_ground: true,
             touchdown_reported: false,
@@ -232,16 +255,18 @@ impl Navigator {
         &self.cfg
     }
 
-    /// Replace the stored mission (already validated). Current item becomes 0, jump counters
-    /// and speed overrides reset. In Mission mode in the air (active, or holding after the
-    /// end) the new mission is flown from item 0, from where the vehicle is; a paused
-    /// mission stays paused; otherwise the state becomes NotStarted.
+    /// Replace the stored mission (already validated). Current item becomes 0; jump
+    /// counters, speed overrides (cruise, climb, descent) and held-back DO items reset.
+    /// In Mission mode in the air (active, or holding after the end) the new mission is
+    /// flown from item 0, from where the vehicle is; a paused mission stays paused;
+    /// otherwise the state becomes NotStarted.
     pub fn set_mission(&mut self, items: Vec<MissionItem>) {
         self.jumps = JumpCounters::new(items.len());
         self.items = items;
         self.current = 0;
         self.reached_sent = false;
-        self.cruise_override_m_s = None;
+        self.clear_speed_overrides();
+        self.deferred.clear();
         self.leg_from = None;
         self.pending.push(Event::MissionCurrentChanged { seq: 0 });
         let flying = self.mode == NavMode::Mission;
@@ -269,9 +294,10 @@ impl Navigator {
 
     /// Switch mode. Leaving an active mission pauses it; `Mission` resumes a paused mission
     /// at its current item (flying from where the vehicle is), starts a new one, and
-    /// restarts a completed one from item 0.
+    /// restarts a completed one from item 0 (speed overrides and held-back DO items
+    /// cleared, as for a new mission).
     pub fn set_mode(&mut self, mode: NavMode, est: &StateEstimate, frame: &LocalFrame) {
-        let c = Ctx::new(est, frame, est.time_us);
+        let c = Ctx::new(est, frame, est.time_us, self.utc_start_us);
         if self.mode == NavMode::Mission
             && mode != NavMode::Mission
             && self.state == MissionState::Active
@@ -291,7 +317,8 @@ impl Navigator {
                 if self.state == MissionState::Complete || self.current >= self.items.len() {
                     self.current = 0;
                     self.jumps.reset();
-                    self.cruise_override_m_s = None;
+                    self.clear_speed_overrides();
+                    self.deferred.clear();
                     self.pending.push(Event::MissionCurrentChanged { seq: 0 });
                 }
                 self.set_state(MissionState::Active);
@@ -334,7 +361,8 @@ impl Navigator {
     }
 
     /// Make item `seq` current (MISSION_SET_CURRENT); false when out of range. In a running
-    /// mission the vehicle flies from where it is to that item.
+    /// mission the vehicle flies from where it is to that item. DO items held back by a
+    /// CONDITION_DELAY are dropped.
     pub fn set_current(&mut self, seq: u16) -> bool {
         let i = usize::from(seq);
         if i >= self.items.len() {
@@ -343,6 +371,7 @@ impl Navigator {
         self.current = i;
         self.reached_sent = false;
         self.leg_from = None;
+        self.deferred.clear();
         self.pending.push(Event::MissionCurrentChanged { seq });
         if self.mode == NavMode::Mission && self.state != MissionState::Paused {
             self.set_state(MissionState::Active);
@@ -358,10 +387,11 @@ impl Navigator {
         self.current as u16
     }
 
-    /// Override the cruise speed [m/s] (DO_CHANGE_SPEED as a command); `None` = back to
-    /// `MPC_XY_CRUISE`. Applies to the leg being flown from the next update on.
-    pub fn set_cruise_speed(&mut self, speed_m_s: Option<f64>) {
-        self.cruise_override_m_s = speed_m_s;
+    /// Set the simulated UTC clock: UTC = `unix_us` [µs since the UNIX epoch] + simulated
+    /// time. Until it is set, simulated time 0 is the epoch itself. NAV_DELAY's
+    /// time-of-day form waits on this clock.
+    pub fn set_utc_start_us(&mut self, unix_us: u64) {
+        self.utc_start_us = unix_us;
     }
 
     /// Mission progress.
@@ -428,7 +458,7 @@ impl Navigator {
         now_us: u64,
         events: &mut Vec<Event>,
     ) -> FlightTask {
-        let c = Ctx::new(est, frame, now_us);
+        let c = Ctx::new(est, frame, now_us, self.utc_start_us);
         let task = self.run(&c);
         events.append(&mut self.pending);
         task
@@ -439,10 +469,6 @@ impl Navigator {
             self.state = s;
             self.pending.push(Event::MissionStateChanged(s));
         }
-    }
-
-    fn cruise(&self) -> f64 {
-        self.cruise_override_m_s.unwrap_or(self.cfg.cruise_m_s)
     }
 
     fn text(&mut self, severity: u8, text: String) {
@@ -548,7 +574,8 @@ impl Navigator {
                     alt_amsl_m: descend_alt,
                     ..home
                 },
-                cruise_m_s: self.cfg.down_m_s,
+                // A vertical leg: flown at the descent speed (`leg_speed_m_s`).
+                cruise_m_s: self.cruise(),
                 end_m_s: 0.0,
                 acc_rad_m: self.cfg.acc_rad_m,
                 yaw_rad: None,

@@ -85,6 +85,15 @@ pub struct NavConfig {
     /// [m/s] `MPC_Z_V_AUTO_DN`, else `MPC_Z_VEL_MAX_DN` (1.5 when neither is declared):
     /// speed of vertical descent legs.
     pub down_m_s: f64,
+    /// [m/s] `MPC_Z_VEL_MAX_UP` (3 when not declared): the highest climb speed a
+    /// DO_CHANGE_SPEED may set (the controller's own limit).
+    pub up_max_m_s: f64,
+    /// [m/s] `MPC_Z_VEL_MAX_DN` (1.5 when not declared): the highest descent speed a
+    /// DO_CHANGE_SPEED may set.
+    pub down_max_m_s: f64,
+    /// [m/s] `MPC_XY_VEL_MAX` (12 when not declared): the highest cruise speed a
+    /// DO_CHANGE_SPEED may set.
+    pub xy_max_m_s: f64,
     /// [m/s] `MPC_LAND_SPEED` (0.7 when not declared).
     pub land_m_s: f64,
     /// [m/s²] `MPC_ACC_HOR` (3 when not declared): used for corner speeds and braking.
@@ -119,6 +128,9 @@ impl NavConfig {
             cruise_m_s: or(p, "MPC_XY_CRUISE", 10.0).max(0.1),
             up_m_s: first_of(p, &["MPC_Z_V_AUTO_UP", "MPC_Z_VEL_MAX_UP"], 3.0).max(0.1),
             down_m_s: first_of(p, &["MPC_Z_V_AUTO_DN", "MPC_Z_VEL_MAX_DN"], 1.5).max(0.1),
+            up_max_m_s: or(p, "MPC_Z_VEL_MAX_UP", 3.0).max(0.1),
+            down_max_m_s: or(p, "MPC_Z_VEL_MAX_DN", 1.5).max(0.1),
+            xy_max_m_s: or(p, "MPC_XY_VEL_MAX", 12.0).max(0.1),
             land_m_s: or(p, "MPC_LAND_SPEED", 0.7).max(0.05),
             acc_hor_m_s2: or(p, "MPC_ACC_HOR", 3.0).max(0.1),
         }

@@ -44,8 +44,10 @@ fn sub_point(c: &Ctx, from: &GeoPoint, to: &GeoPoint, f: &Vec3, t: &Vec3, k: u32
 const MAX_STEPS_PER_TICK: usize = 64;
 
 impl Navigator {
-    /// Run steps until one yields a task.
+    /// One tick: DO items a CONDITION_DELAY has let through, then steps until one
+    /// yields a task.
     pub(super) fn run(&mut self, c: &Ctx) -> FlightTask {
+        self.run_deferred(c);
         for _ in 0..MAX_STEPS_PER_TICK {
             if let Some(task) = self.tick_step(c) {
                 return task;
@@ -115,7 +117,7 @@ impl Navigator {
                     Some(FlightTask::Line {
                         from_ned_m: c.frame.to_ned(&from),
                         to_ned_m: target,
-                        cruise_m_s: self.cfg.up_m_s,
+                        cruise_m_s: self.up_speed(),
                         end_m_s: 0.0,
                         yaw_rad,
                     })
@@ -156,17 +158,27 @@ impl Navigator {
                     // A corner flown through: the line ends where the turn begins, one
                     // acceptance radius before the waypoint, so the controller's braking
                     // profile arrives there at the corner speed (see `corner_speed_m_s`).
+                    // On a steep leg no farther back than `NAV_MC_ALT_RAD` vertically,
+                    // so that the line's end lies inside the acceptance cylinder (else
+                    // a vertical leg would end 1 m short of a 0.8 m vertical radius and
+                    // never be reached).
                     let ab = b - a;
                     let len = ab.norm();
                     if len > 1e-6 {
-                        b -= ab * (acc_rad_m.min(0.5 * len) / len);
+                        let uz = (ab.z / len).abs().max(1e-9);
+                        let back = acc_rad_m.min(self.cfg.alt_rad_m / uz).min(0.5 * len);
+                        b -= ab * (back / len);
                     }
                 }
+                // The climb/descent speed limits the speed along a sloped leg (read every
+                // tick, so a DO_CHANGE_SPEED of type 2/3 applies to this leg at once).
+                let speed =
+                    guidance::leg_speed_m_s(&a, &b, cruise_m_s, self.up_speed(), self.down_speed());
                 Some(FlightTask::Line {
                     from_ned_m: a,
                     to_ned_m: b,
-                    cruise_m_s,
-                    end_m_s: end,
+                    cruise_m_s: speed,
+                    end_m_s: end.min(speed),
                     yaw_rad,
                 })
             }
@@ -202,7 +214,7 @@ impl Navigator {
                     self.finished_landing = true;
                     self.step = Step::Landed;
                     if self.mode == NavMode::Mission {
-                        self.reached();
+                        self.reached(c);
                         self.set_state(MissionState::Complete);
                     }
                     return None;
@@ -241,7 +253,7 @@ impl Navigator {
     fn climbed(&mut self, c: &Ctx, at: GeoPoint, yaw_rad: Option<f64>, then: AfterClimb) {
         match then {
             AfterClimb::TakeoffItem { then_to } => {
-                self.reached();
+                self.reached(c);
                 self.leg_from = Some(at);
                 self.step = match then_to {
                     Some(to) => Step::Fly {
@@ -275,7 +287,7 @@ impl Navigator {
     fn arrived(&mut self, c: &Ctx, to: GeoPoint, yaw_rad: Option<f64>, then: AfterFly) {
         match then {
             AfterFly::Item { hold_s, forever } => {
-                self.reached();
+                self.reached(c);
                 self.leg_from = Some(to);
                 let autocontinue = self
                     .items

@@ -43,12 +43,27 @@ fn land_here() -> MissionItem {
     item(cmd::NAV_LAND, [None; 4])
 }
 
+/// One tick of a [`Run`]: when the task was computed, the state after flying it.
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    /// [µs] simulated time of the navigator update.
+    t_us: u64,
+    task: FlightTask,
+    /// The current item after the update.
+    current: u16,
+    /// [m] NED after the step.
+    pos: Vec3,
+    /// [m/s] NED after the step.
+    vel: Vec3,
+}
+
 struct Run {
     nav: Navigator,
     pm: PointMass,
     f: LocalFrame,
     events: Vec<(u64, Event)>,
     tasks: Vec<FlightTask>,
+    samples: Vec<Sample>,
 }
 
 impl Run {
@@ -61,6 +76,7 @@ impl Run {
             f: frame(),
             events: Vec::new(),
             tasks: Vec::new(),
+            samples: Vec::new(),
         }
     }
 
@@ -76,8 +92,16 @@ impl Run {
         for e in ev {
             self.events.push((self.pm.t_us, e));
         }
+        let t_us = self.pm.t_us;
         self.pm.step(&task);
         self.tasks.push(task);
+        self.samples.push(Sample {
+            t_us,
+            task,
+            current: self.nav.current(),
+            pos: self.pm.pos,
+            vel: self.pm.vel,
+        });
         task
     }
 
@@ -106,6 +130,52 @@ impl Run {
     fn time_of(&self, ev: &Event) -> Option<u64> {
         self.events.iter().find(|(_, e)| e == ev).map(|(t, _)| *t)
     }
+
+    /// Position of the first `ev` in the event sequence.
+    fn index_of(&self, ev: &Event) -> Option<usize> {
+        self.events.iter().position(|(_, e)| e == ev)
+    }
+
+    fn currents(&self) -> Vec<u16> {
+        self.events
+            .iter()
+            .filter_map(|(_, e)| match e {
+                Event::MissionCurrentChanged { seq } => Some(*seq),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn texts(&self) -> Vec<String> {
+        self.events
+            .iter()
+            .filter_map(|(_, e)| match e {
+                Event::Text { text, .. } => Some(text.clone()),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// [m/s] mean NED velocity over the samples `pick` selects, and how many there were.
+    fn mean_vel(&self, pick: impl Fn(&Sample) -> bool) -> (Vec3, usize) {
+        let v: Vec<Vec3> = self
+            .samples
+            .iter()
+            .filter(|s| pick(s))
+            .map(|s| s.vel)
+            .collect();
+        let n = v.len();
+        (v.iter().sum::<Vec3>() / n.max(1) as f64, n)
+    }
+}
+
+/// [µs since the UNIX epoch] 2023-11-14 at `h:m:s` UTC (1 699 920 000 s is its midnight).
+fn utc(h: u64, m: u64, s: u64) -> u64 {
+    (1_699_920_000 + h * 3600 + m * 60 + s) * 1_000_000
+}
+
+fn assert_never_backwards(seqs: &[u16]) {
+    assert!(seqs.windows(2).all(|w| w[0] <= w[1]), "{seqs:?}");
 }
 
 #[test]
@@ -283,7 +353,9 @@ fn every_item_type_is_stepped_through_and_reported() {
         .events
         .iter()
         .any(|(_, e)| *e == Event::HomeChanged(home2)));
-    // Loiter 3 s, delay 2 s, condition delay 1.5 s on the simulated clock.
+    // Loiter 3 s and delay 2 s hold the vehicle on the simulated clock; the condition
+    // delay of 1.5 s does not: it holds back the DO items after it (DO_SET_HOME,
+    // DO_CHANGE_SPEED) while the RTL begins.
     let t11 = r.time_of(&Event::MissionItemReached { seq: 11 }).unwrap();
     let t12 = r
         .time_of(&Event::MissionCurrentChanged { seq: 12 })
@@ -294,9 +366,21 @@ fn every_item_type_is_stepped_through_and_reported() {
     let t14 = r
         .time_of(&Event::MissionCurrentChanged { seq: 14 })
         .unwrap();
+    let t16 = r
+        .time_of(&Event::MissionCurrentChanged { seq: 16 })
+        .unwrap();
     assert!((t12 - t11) as f64 * 1e-6 >= 3.0 && (t12 - t11) as f64 * 1e-6 < 3.1);
     assert!(((t13 - t12) as f64 * 1e-6 - 2.0).abs() < 0.05);
-    assert!(((t14 - t13) as f64 * 1e-6 - 1.5).abs() < 0.05);
+    assert!(t14 == t13 && t16 == t13, "{t13} {t14} {t16}");
+    let met = r.time_of(&Event::MissionItemReached { seq: 13 }).unwrap();
+    assert!(
+        ((met - t13) as f64 * 1e-6 - 1.5).abs() < 0.025,
+        "{}",
+        met - t13
+    );
+    let home_set = r.time_of(&Event::HomeChanged(home2)).unwrap();
+    assert_eq!(home_set, met);
+    assert_eq!(r.time_of(&Event::MissionItemReached { seq: 15 }), Some(met));
     // RTL (to the frame's home: the caller rebuilds the frame on HomeChanged) lands at home.
     assert!(r.pm.pos.norm() < 0.3, "{}", r.pm.pos);
 }
@@ -574,4 +658,296 @@ fn params_are_registered_and_applied() {
     );
     nav.set_mission(vec![wp(&f, 50.0, 0.0, 10.0)]);
     assert_eq!(nav.check_first_waypoint(&est, &f), Ok(()));
+}
+
+#[test]
+fn nav_delay_until_a_time_of_day_with_the_hour_ignored() {
+    let f = frame();
+    let s = Some;
+    // Minute 14, second 0 of whatever hour comes first.
+    let delay = item(cmd::NAV_DELAY, [s(-1.0), s(-1.0), s(14.0), s(0.0)]);
+    let items = vec![takeoff(10.0), delay, wp(&f, 20.0, 0.0, 10.0)];
+    crate::autopilot::mission::validate_mission(&items).unwrap();
+    let mut r = Run::new(items);
+    // Simulated time 0 is 22:13:20 UTC: the hold ends at 22:14:00, 40 s in.
+    r.nav.set_utc_start_us(utc(22, 13, 20));
+    r.mode(NavMode::Mission);
+    assert!(r.until(100.0, |r| r.nav.current() == 2));
+    let begin = r.time_of(&Event::MissionCurrentChanged { seq: 1 }).unwrap();
+    let end = r.time_of(&Event::MissionCurrentChanged { seq: 2 }).unwrap();
+    assert!(begin < 15_000_000, "take-off took {begin} µs");
+    assert_eq!(end, 40_000_000);
+    // It holds position meanwhile.
+    let (v, n) = r.mean_vel(|s| s.t_us > begin + 2_000_000 && s.t_us < end);
+    assert!(n > 100 && v.norm() < 0.05, "{v} over {n}");
+    let said = format!(
+        "NAV_DELAY: holding until 22:14:00 UTC ({:.0} s)",
+        (end - begin) as f64 * 1e-6
+    );
+    assert!(r.texts().contains(&said), "{said}: {:?}", r.texts());
+}
+
+#[test]
+fn nav_delay_until_a_time_of_day_with_the_hour_set_wraps_past_midnight() {
+    let f = frame();
+    let s = Some;
+    let delay = item(cmd::NAV_DELAY, [s(-1.0), s(0.0), s(0.0), s(5.0)]);
+    let items = vec![takeoff(10.0), delay, wp(&f, 20.0, 0.0, 10.0)];
+    let mut r = Run::new(items);
+    // Simulated time 0 is 23:59:40 UTC; 00:00:05 of the next day is 25 s in.
+    r.nav.set_utc_start_us(utc(23, 59, 40));
+    r.mode(NavMode::Mission);
+    assert!(r.until(100.0, |r| r.nav.current() == 2));
+    let end = r.time_of(&Event::MissionCurrentChanged { seq: 2 }).unwrap();
+    assert_eq!(end, 25_000_000);
+    // The same item started at 00:00:06 waits almost a day: the next 00:00:05.
+    let mut late = Run::new(vec![
+        takeoff(10.0),
+        item(cmd::NAV_DELAY, [s(-1.0), s(0.0), s(0.0), s(5.0)]),
+    ]);
+    late.nav.set_utc_start_us(utc(24, 0, 6));
+    late.mode(NavMode::Mission);
+    late.until(120.0, |_| false);
+    assert_eq!(late.nav.current(), 1);
+    assert_eq!(late.nav.mission_state(), MissionState::Active);
+    let t = late.texts();
+    assert!(
+        t.iter()
+            .any(|t| t.starts_with("NAV_DELAY: holding until 00:00:05 UTC")),
+        "{t:?}"
+    );
+}
+
+#[test]
+fn condition_delay_holds_back_the_do_items_not_the_vehicle() {
+    let f = frame();
+    let s = Some;
+    let items = vec![
+        takeoff(10.0),                                            // 0
+        wp(&f, 100.0, 0.0, 10.0),                                 // 1: passed at cruise
+        item(cmd::CONDITION_DELAY, [s(5.0), None, None, None]),   // 2
+        item(cmd::DO_CHANGE_SPEED, [s(1.0), s(4.0), None, None]), // 3: 5 s after item 1
+        wp(&f, 300.0, 0.0, 10.0),                                 // 4
+        land_here(),                                              // 5
+    ];
+    crate::autopilot::mission::validate_mission(&items).unwrap();
+    let mut r = Run::new(items);
+    r.mode(NavMode::Mission);
+    assert!(r.until(300.0, |r| r.nav.finished_landing()));
+    let t1 = r.time_of(&Event::MissionItemReached { seq: 1 }).unwrap();
+    let cruise = r.nav.config().cruise_m_s;
+    // The vehicle does not stop at the condition: it keeps (nearly) the cruise speed for
+    // the whole delay, flying on to item 4, which is current at once.
+    let slowest = r
+        .samples
+        .iter()
+        .filter(|s| s.t_us > t1 && s.t_us < t1 + 5_000_000)
+        .map(|s| s.vel.xy().norm())
+        .fold(f64::INFINITY, f64::min);
+    assert!(slowest > 0.9 * cruise, "slowed to {slowest} m/s");
+    assert_eq!(
+        r.time_of(&Event::MissionCurrentChanged { seq: 4 }),
+        Some(t1)
+    );
+    // DO_CHANGE_SPEED takes effect 5 s after item 1 (to the navigator tick, 20 ms), on the
+    // leg being flown: the first Line at 4 m/s.
+    let t_change = r
+        .samples
+        .iter()
+        .find(|s| matches!(s.task, FlightTask::Line { cruise_m_s, .. } if cruise_m_s == 4.0))
+        .map(|s| s.t_us)
+        .unwrap();
+    let late = t_change as f64 * 1e-6 - (t1 as f64 * 1e-6 + 5.0);
+    assert!((0.0..=0.02).contains(&late), "{late} s after the delay");
+    assert!(r.samples.iter().all(|s| s.t_us >= t_change
+        || !matches!(s.task, FlightTask::Line { cruise_m_s, .. } if cruise_m_s < cruise)));
+    // ... and the vehicle slows to it.
+    let (v, _) = r.mean_vel(|s| s.t_us > t_change + 3_000_000 && s.t_us < t_change + 4_000_000);
+    assert!((v.xy().norm() - 4.0).abs() < 0.05, "{v}");
+    // Every item reached, in order; the held-back ones when they ran; current never back.
+    assert_eq!(r.reached(), vec![0, 1, 2, 3, 4, 5]);
+    assert_eq!(
+        r.time_of(&Event::MissionItemReached { seq: 2 }),
+        Some(t_change)
+    );
+    assert_eq!(
+        r.time_of(&Event::MissionItemReached { seq: 3 }),
+        Some(t_change)
+    );
+    assert_eq!(r.currents(), vec![0, 1, 2, 3, 4, 5]);
+}
+
+#[test]
+fn condition_delay_not_met_by_the_next_waypoint_skips_its_do_items() {
+    let f = frame();
+    let s = Some;
+    let items = vec![
+        takeoff(10.0),                                                 // 0
+        wp(&f, 30.0, 0.0, 10.0),                                       // 1
+        item(cmd::CONDITION_DELAY, [s(30.0), None, None, None]),       // 2
+        item(cmd::DO_CHANGE_SPEED, [s(1.0), s(4.0), None, None]),      // 3
+        item(cmd::DO_MOUNT_CONTROL, [s(-45.0), s(0.0), s(0.0), None]), // 4
+        wp(&f, 80.0, 0.0, 10.0),                                       // 5: ~6 s later
+        land_here(),                                                   // 6
+    ];
+    let mut r = Run::new(items);
+    r.mode(NavMode::Mission);
+    assert!(r.until(200.0, |r| r.nav.finished_landing()));
+    // ArduPilot semantics: the do stream of a NAV item ends when the next one is reached.
+    assert!(!r
+        .tasks
+        .iter()
+        .any(|t| matches!(t, FlightTask::Line { cruise_m_s, .. } if *cruise_m_s == 4.0)));
+    let texts = r.texts();
+    assert!(
+        texts
+            .iter()
+            .any(|t| t == "DO_CHANGE_SPEED (item 3) skipped: CONDITION_DELAY 2 unmet at item 5"),
+        "{texts:?}"
+    );
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.starts_with("DO_MOUNT_CONTROL (item 4) skipped")),
+        "{texts:?}"
+    );
+    assert!(
+        !texts.iter().any(|t| t.contains("gimbal to pitch")),
+        "{texts:?}"
+    );
+    // Still reported reached, before item 5, all at item 5's arrival.
+    assert_eq!(r.reached(), vec![0, 1, 2, 3, 4, 5, 6]);
+    let t5 = r.time_of(&Event::MissionItemReached { seq: 5 }).unwrap();
+    for seq in 2..=4 {
+        assert_eq!(r.time_of(&Event::MissionItemReached { seq }), Some(t5));
+        assert!(
+            r.index_of(&Event::MissionItemReached { seq })
+                < r.index_of(&Event::MissionItemReached { seq: 5 })
+        );
+    }
+    let t1 = r.time_of(&Event::MissionItemReached { seq: 1 }).unwrap();
+    assert!(t5 - t1 < 30_000_000);
+    assert_never_backwards(&r.currents());
+}
+
+#[test]
+fn condition_delays_in_a_row_and_at_the_mission_end_run_while_holding() {
+    let f = frame();
+    let s = Some;
+    let items = vec![
+        takeoff(10.0),                                                 // 0
+        wp(&f, 20.0, 0.0, 10.0),                                       // 1: last NAV item
+        item(cmd::CONDITION_DELAY, [s(2.0), None, None, None]),        // 2
+        item(cmd::DO_MOUNT_CONTROL, [s(-45.0), s(0.0), s(0.0), None]), // 3: +2 s
+        item(cmd::CONDITION_DELAY, [s(3.0), None, None, None]),        // 4: its own 3 s
+        item(cmd::DO_SET_CAM_TRIGG_DIST, [s(10.0), None, None, None]), // 5: +5 s
+    ];
+    let mut r = Run::new(items);
+    r.mode(NavMode::Mission);
+    assert!(r.until(100.0, |r| r.reached().len() == 6));
+    assert_eq!(r.nav.mission_state(), MissionState::Complete);
+    assert_eq!(r.reached(), vec![0, 1, 2, 3, 4, 5]);
+    let t1 = r.time_of(&Event::MissionItemReached { seq: 1 }).unwrap();
+    let t3 = r.time_of(&Event::MissionItemReached { seq: 3 }).unwrap();
+    let t5 = r.time_of(&Event::MissionItemReached { seq: 5 }).unwrap();
+    assert!((t3 - t1).abs_diff(2_000_000) <= 20_000, "{}", t3 - t1);
+    assert!((t5 - t1).abs_diff(5_000_000) <= 40_000, "{}", t5 - t1);
+    // Complete (holding at item 1) before the held-back items ran.
+    assert!(
+        r.index_of(&Event::MissionStateChanged(MissionState::Complete))
+            < r.index_of(&Event::MissionItemReached { seq: 3 })
+    );
+    assert!(matches!(r.tasks.last(), Some(FlightTask::Hold { .. })));
+    assert_never_backwards(&r.currents());
+}
+
+#[test]
+fn change_speed_climb_and_descent_types_set_the_vertical_speed_of_legs() {
+    let f = frame();
+    let s = Some;
+    let speed = |kind: f64, v: f64| item(cmd::DO_CHANGE_SPEED, [s(kind), s(v), None, None]);
+    let items = vec![
+        takeoff(5.0),            // 0
+        speed(2.0, 1.0),         // 1: climb 1 m/s
+        wp(&f, 0.0, 0.0, 25.0),  // 2: 20 m straight up
+        speed(3.0, 0.5),         // 3: descent 0.5 m/s
+        wp(&f, 40.0, 0.0, 15.0), // 4: 10 m down over 40 m
+        speed(2.0, 20.0),        // 5: climb 20 m/s: clamped to MPC_Z_VEL_MAX_UP 3 m/s
+        wp(&f, 40.0, 0.0, 45.0), // 6: 30 m straight up
+        speed(3.0, -2.0),        // 7: descent back to MPC_Z_V_AUTO_DN (1.5 m/s)
+        speed(3.0, -1.0),        // 8: no change
+        wp(&f, 40.0, 0.0, 30.0), // 9: 15 m straight down
+    ];
+    crate::autopilot::mission::validate_mission(&items).unwrap();
+    let mut r = Run::new(items);
+    r.mode(NavMode::Mission);
+    assert!(r.until(300.0, |r| r.nav.mission_state() == MissionState::Complete));
+    let alt = |s: &Sample| -s.pos.z;
+    // Mid-leg vertical speeds of the point mass (the accelerating and braking ends left
+    // out): within 0.02 m/s of the override.
+    let (v, n) = r.mean_vel(|s| s.current == 2 && alt(s) > 8.0 && alt(s) < 22.0);
+    assert!(n > 500 && (v.z + 1.0).abs() < 0.02, "climb {v} over {n}");
+    let (v, n) = r.mean_vel(|s| s.current == 4 && s.pos.x > 10.0 && s.pos.x < 30.0);
+    assert!(n > 400 && (v.z - 0.5).abs() < 0.02, "descent {v} over {n}");
+    // On the slope the vehicle stays on the line: 4 m forward per metre down.
+    assert!((v.x - 2.0).abs() < 0.05, "{v}");
+    let (v, n) = r.mean_vel(|s| s.current == 6 && alt(s) > 20.0 && alt(s) < 40.0);
+    assert!(
+        n > 200 && (v.z + 3.0).abs() < 0.02,
+        "clamped climb {v} over {n}"
+    );
+    let (v, n) = r.mean_vel(|s| s.current == 9 && alt(s) < 42.0 && alt(s) > 33.0);
+    assert!(
+        n > 200 && (v.z - 1.5).abs() < 0.02,
+        "default descent {v} over {n}"
+    );
+    let texts = r.texts();
+    for t in [
+        "DO_CHANGE_SPEED: climb 1 m/s",
+        "DO_CHANGE_SPEED: descent 0.5 m/s",
+        "DO_CHANGE_SPEED: climb 20 m/s clamped to 3 m/s (MPC_Z_VEL_MAX_UP)",
+        "DO_CHANGE_SPEED: descent back to default 1.5 m/s",
+    ] {
+        assert!(texts.iter().any(|x| x == t), "{t}: {texts:?}");
+    }
+    assert!(
+        !texts.iter().any(|t| t.contains("not applied")),
+        "{texts:?}"
+    );
+}
+
+#[test]
+fn a_new_mission_clears_the_speed_overrides() {
+    let f = frame();
+    let s = Some;
+    let mut r = Run::new(vec![
+        takeoff(5.0),
+        item(cmd::DO_CHANGE_SPEED, [s(2.0), s(0.5), None, None]),
+        item(cmd::DO_CHANGE_SPEED, [s(1.0), s(3.0), None, None]),
+        wp(&f, 0.0, 0.0, 30.0),
+    ]);
+    r.mode(NavMode::Mission);
+    assert!(r.until(60.0, |r| -r.pm.pos.z > 10.0));
+    assert!(
+        matches!(r.tasks.last(), Some(FlightTask::Line { cruise_m_s, .. }) if (*cruise_m_s - 0.5).abs() < 1e-9)
+    );
+    // The command form of DO_CHANGE_SPEED reaches the leg being flown too.
+    r.nav.set_cruise_speed(Some(2.0));
+    r.tick();
+    assert!(
+        matches!(r.tasks.last(), Some(FlightTask::Line { cruise_m_s, .. }) if (*cruise_m_s - 0.5).abs() < 1e-9),
+        "a vertical leg stays at the climb speed"
+    );
+    r.nav
+        .set_mission(vec![wp(&f, 30.0, 0.0, 15.0), wp(&f, 30.0, 0.0, 40.0)]);
+    assert!(r.until(60.0, |r| r.nav.current() == 1 && -r.pm.pos.z > 20.0));
+    // Cruise back to MPC_XY_CRUISE and climb to MPC_Z_V_AUTO_UP (3 m/s).
+    let cruise = r.nav.config().cruise_m_s;
+    assert!(r.samples.iter().any(|s| s.current == 0
+        && matches!(s.task, FlightTask::Line { cruise_m_s, .. } if cruise_m_s == cruise)));
+    assert!(
+        matches!(r.tasks.last(), Some(FlightTask::Line { cruise_m_s, .. }) if (*cruise_m_s - 3.0).abs() < 1e-9),
+        "{:?}",
+        r.tasks.last()
+    );
 }
