@@ -235,8 +235,35 @@ fn mission_commands_speed_home() {
     assert_eq!(
         h.veh.commands.last(),
         Some(&Command::ChangeSpeed {
+            speed_type: 1,
             speed_m_s: Some(5.0)
         })
+    );
+    // The climb type reaches the vehicle as such; an unknown type is refused.
+    assert_eq!(
+        long(
+            &mut h,
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+            [2.0, 1.5, N, N, N, N, N]
+        )
+        .0,
+        MAV_RESULT_ACCEPTED
+    );
+    assert_eq!(
+        h.veh.commands.last(),
+        Some(&Command::ChangeSpeed {
+            speed_type: 2,
+            speed_m_s: Some(1.5)
+        })
+    );
+    assert_eq!(
+        long(
+            &mut h,
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+            [4.0, 1.5, N, N, N, N, N]
+        )
+        .0,
+        MAV_RESULT_DENIED
     );
     assert_eq!(
         long(

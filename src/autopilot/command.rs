@@ -51,8 +51,13 @@ pub enum Command {
         speed_m_s: Option<f64>,
         yaw_rad: Option<f64>,
     },
-    /// Change the horizontal cruise speed [m/s]; `None` = back to default.
-    ChangeSpeed { speed_m_s: Option<f64> },
+    /// DO_CHANGE_SPEED: `speed_type` is MAVLink's SPEED_TYPE (0 airspeed and 1 ground
+    /// speed set the horizontal cruise speed, 2 the climb and 3 the descent speed of auto
+    /// legs); `speed_m_s` [m/s] `None` = back to the parameter's default.
+    ChangeSpeed {
+        speed_type: u8,
+        speed_m_s: Option<f64>,
+    },
     /// Set home to the current position (`None`) or to a given point.
     SetHome(Option<GeoPoint>),
     /// Hold position (AUTO.LOITER).

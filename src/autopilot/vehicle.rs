@@ -696,14 +696,17 @@ impl VehicleApi for Autopilot {
                     CommandResult::Accepted
                 }
             }
-            Command::ChangeSpeed { speed_m_s } => match speed_m_s {
+            Command::ChangeSpeed {
+                speed_type,
+                speed_m_s,
+            } => match speed_m_s {
                 Some(v) if !(0.0..=30.0).contains(&v) => {
                     CommandResult::Denied(format!("Speed {v:.1} m/s outside 0..30 m/s"))
                 }
-                v => {
-                    self.navigator.set_cruise_speed(v.filter(|v| *v > 0.0));
-                    CommandResult::Accepted
-                }
+                v => match self.navigator.change_speed_now(speed_type, v) {
+                    Ok(()) => CommandResult::Accepted,
+                    Err(why) => CommandResult::Denied(why),
+                },
             },
             Command::SetHome(p) => {
                 let home =

@@ -213,14 +213,31 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
                 yaw_rad: opt_finite(p[3], "yaw")?,
             }
         }
-        DO_CHANGE_SPEED => match opt_finite(p[1], "speed")? {
-            // −1 = no change; −2 (and unset) = back to default.
-            Some(-1.0) => return Err((MavResult::MAV_RESULT_ACCEPTED, None)),
-            Some(v) if v >= 0.0 => Command::ChangeSpeed { speed_m_s: Some(v) },
-            Some(-2.0) => Command::ChangeSpeed { speed_m_s: None },
-            None => Command::ChangeSpeed { speed_m_s: None },
-            Some(_) => return Err(denied("speed must be >= 0".into())),
-        },
+        DO_CHANGE_SPEED => {
+            // Param 1 SPEED_TYPE (unset = 1, ground speed), param 2 the speed.
+            let speed_type = match opt_finite(p[0], "speed type")? {
+                None => 1,
+                Some(t) if t.fract() == 0.0 && (0.0..=3.0).contains(&t) => t as u8,
+                Some(t) => {
+                    return Err(denied(format!(
+                        "speed type {t}: 0 air, 1 ground, 2 climb, 3 descent"
+                    )))
+                }
+            };
+            match opt_finite(p[1], "speed")? {
+                // −1 = no change; −2 (and unset) = back to default.
+                Some(-1.0) => return Err((MavResult::MAV_RESULT_ACCEPTED, None)),
+                Some(v) if v >= 0.0 => Command::ChangeSpeed {
+                    speed_type,
+                    speed_m_s: Some(v),
+                },
+                Some(-2.0) | None => Command::ChangeSpeed {
+                    speed_type,
+                    speed_m_s: None,
+                },
+                Some(_) => return Err(denied("speed must be >= 0".into())),
+            }
+        }
         DO_SET_HOME => {
             if p[0] == 1.0 {
                 Command::SetHome(None)

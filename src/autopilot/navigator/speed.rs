@@ -74,9 +74,29 @@ impl Navigator {
         self.cruise_to_leg();
     }
 
+    /// DO_CHANGE_SPEED as a command (COMMAND_LONG/INT), in any mode: `speed_type` as the
+    /// mission item's param 1, `speed_m_s` > 0 sets, 0 changes nothing, `None` = back to
+    /// the default. The same semantics and clamps as the mission item (module doc).
+    pub fn change_speed_now(
+        &mut self,
+        speed_type: u8,
+        speed_m_s: Option<f64>,
+    ) -> Result<(), String> {
+        if speed_type > 3 {
+            return Err(format!("DO_CHANGE_SPEED: speed type {speed_type} unknown"));
+        }
+        self.apply_speed_change(f64::from(speed_type), Some(speed_m_s.unwrap_or(-2.0)));
+        Ok(())
+    }
+
     /// Carry out a DO_CHANGE_SPEED mission item (see the module doc).
     pub(super) fn change_speed(&mut self, it: &MissionItem) {
-        let kind = match it.param(1).unwrap_or(1.0) {
+        self.apply_speed_change(it.param(1).unwrap_or(1.0), it.param(2));
+    }
+
+    /// DO_CHANGE_SPEED with param 1 `speed_type` and param 2 `speed` (see the module doc).
+    fn apply_speed_change(&mut self, speed_type: f64, speed: Option<f64>) {
+        let kind = match speed_type {
             0.0 | 1.0 => SpeedKind::Cruise,
             2.0 => SpeedKind::Climb,
             3.0 => SpeedKind::Descent,
@@ -94,7 +114,7 @@ impl Navigator {
             SpeedKind::Descent => (self.cfg.down_m_s, self.cfg.down_max_m_s, "MPC_Z_VEL_MAX_DN"),
         };
         let what = kind.name();
-        let set = match it.param(2) {
+        let set = match speed {
             Some(v) if v > 0.0 => {
                 let s = v.clamp(MIN_M_S, max_m_s);
                 if s != v {

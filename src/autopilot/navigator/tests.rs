@@ -951,3 +951,32 @@ fn a_new_mission_clears_the_speed_overrides() {
         r.tasks.last()
     );
 }
+
+#[test]
+fn change_speed_as_a_command_sets_each_speed_type() {
+    let f = frame();
+    let mut r = Run::new(vec![takeoff(5.0), wp(&f, 0.0, 0.0, 30.0)]);
+    r.mode(NavMode::Mission);
+    assert!(r.until(60.0, |r| -r.pm.pos.z > 10.0));
+    // Climb type 2 at 0.8 m/s: the vertical leg being flown takes it at once.
+    r.nav.change_speed_now(2, Some(0.8)).unwrap();
+    r.tick();
+    assert!(
+        matches!(r.tasks.last(), Some(FlightTask::Line { cruise_m_s, .. }) if (*cruise_m_s - 0.8).abs() < 1e-9),
+        "{:?}",
+        r.tasks.last()
+    );
+    assert_eq!(r.nav.up_speed(), 0.8);
+    // Descent type 3, cruise type 1, then back to the defaults; 0 changes nothing.
+    r.nav.change_speed_now(3, Some(0.6)).unwrap();
+    r.nav.change_speed_now(1, Some(4.0)).unwrap();
+    assert_eq!((r.nav.down_speed(), r.nav.cruise()), (0.6, 4.0));
+    r.nav.change_speed_now(1, Some(0.0)).unwrap();
+    assert_eq!(r.nav.cruise(), 4.0);
+    r.nav.change_speed_now(2, None).unwrap();
+    r.nav.change_speed_now(0, None).unwrap();
+    assert_eq!(r.nav.up_speed(), r.nav.config().up_m_s);
+    assert_eq!(r.nav.cruise(), r.nav.config().cruise_m_s);
+    assert_eq!(r.nav.down_speed(), 0.6);
+    assert!(r.nav.change_speed_now(4, Some(1.0)).is_err());
+}
