@@ -43,6 +43,8 @@ pub struct Estimator {
     baro_zero_z_m: Option<f64>,
     /// [µs] time of the previous magnetometer reading.
     last_mag_us: Option<u64>,
+    /// (dt [s], coefficient) of the acceleration low-pass, recomputed when dt changes.
+    accel_lpf: (f64, f64),
 }
 
 impl Default for Estimator {
@@ -61,6 +63,7 @@ impl Estimator {
             fixed: false,
             baro_zero_z_m: None,
             last_mag_us: None,
+            accel_lpf: (0.0, 0.0),
         }
     }
 
@@ -98,8 +101,15 @@ impl Estimator {
         let a = f_ned + Vec3::new(0.0, 0.0, GRAVITY_M_S2);
         e.pos_ned_m += e.vel_ned_m_s * dt + a * (0.5 * dt * dt);
         e.vel_ned_m_s += a * dt;
-        let k_a = dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * ACCEL_CUTOFF_HZ));
-        e.accel_ned_m_s2 += (a - e.accel_ned_m_s2) * k_a;
+        if dt != self.accel_lpf.0 {
+            // One division per change of the step, not per step.
+            self.accel_lpf = (
+                dt,
+                dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * ACCEL_CUTOFF_HZ)),
+            );
+        }
+        let e = &mut self.est;
+        e.accel_ned_m_s2 += (a - e.accel_ned_m_s2) * self.accel_lpf.1;
         // Heading from the magnetometer (50 Hz): compare horizontal projections.
         if s.mag_fresh {
             let m_ned = e.att * s.mag_frd;

@@ -115,6 +115,8 @@ pub fn fly(
     let mut current_target: Option<Vec3> = None;
     let mut last_target: Option<Vec3> = None;
     let mut prev_leg: Option<(Vec3, Vec3)> = None;
+    // (from, to, altitude AMSL of from, of to) of the leg last measured for altitude.
+    let mut leg_alts: Option<(Vec3, Vec3, f64, f64)> = None;
 
     loop {
         let now = clock.now_us();
@@ -168,10 +170,18 @@ pub fn fly(
                     let along = (to - from).norm();
                     if along > 20.0 && (pos - from).norm() > 10.0 && (pos - to).norm() > 10.0 {
                         let t = ((pos - from).dot(&(to - from)) / (along * along)).clamp(0.0, 1.0);
-                        let (a0, a1) = (
-                            home_frame.to_geo(&from).alt_amsl_m,
-                            home_frame.to_geo(&to).alt_amsl_m,
-                        );
+                        // The leg's end altitudes, converted once per leg.
+                        let (a0, a1) = match leg_alts {
+                            Some((f, t, a0, a1)) if f == from && t == to => (a0, a1),
+                            _ => {
+                                let a = (
+                                    home_frame.to_geo(&from).alt_amsl_m,
+                                    home_frame.to_geo(&to).alt_amsl_m,
+                                );
+                                leg_alts = Some((from, to, a.0, a.1));
+                                a
+                            }
+                        };
                         let alt = home_frame.to_geo(&pos).alt_amsl_m;
                         max_alt_err = max_alt_err.max((alt - (a0 + t * (a1 - a0))).abs());
                     }

@@ -211,6 +211,8 @@ pub struct Navigator {
     takeoff_done: bool,
     /// Events raised outside `update`, delivered at the next `update`.
     pending: Vec<Event>,
+    /// The current sub-leg's ends in NED (see `run::SubLegCache`).
+    sub_leg_cache: Option<run::SubLegCache>,
 }
 
 impl Navigator {
@@ -239,6 +241,7 @@ impl Navigator {
             finished_landing: false,
             takeoff_done: false,
             pending: Vec::with_capacity(16),
+            sub_leg_cache: None,
         }
     }
 

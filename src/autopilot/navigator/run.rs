@@ -40,6 +40,18 @@ fn sub_point(c: &Ctx, from: &GeoPoint, to: &GeoPoint, f: &Vec3, t: &Vec3, k: u32
     c.frame.to_ned(&g)
 }
 
+/// The ends of one sub-leg, kept while the leg, the sub-leg and the frame stay the same
+/// (each end costs a geodetic round trip; the navigator asks for them every tick).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct SubLegCache {
+    from: GeoPoint,
+    to: GeoPoint,
+    frame_home: GeoPoint,
+    k: u32,
+    a: Vec3,
+    b: Vec3,
+}
+
 /// At most this many instantaneous steps (DO items, reached items) per tick.
 const MAX_STEPS_PER_TICK: usize = 64;
 
@@ -58,6 +70,39 @@ impl Navigator {
             pos_ned_m: c.pos,
             yaw_rad: None,
         }
+    }
+
+    /// Ends `k` and `k + 1` of the `n` sub-legs of `from → to` ([`sub_point`]), from the
+    /// cache when nothing they depend on changed.
+    #[allow(clippy::too_many_arguments)]
+    fn sub_leg(
+        &mut self,
+        c: &Ctx,
+        from: &GeoPoint,
+        to: &GeoPoint,
+        f: &Vec3,
+        t: &Vec3,
+        k: u32,
+        n: u32,
+    ) -> (Vec3, Vec3) {
+        let home = c.frame.home();
+        if let Some(s) = self
+            .sub_leg_cache
+            .filter(|s| s.k == k && s.from == *from && s.to == *to && s.frame_home == home)
+        {
+            return (s.a, s.b);
+        }
+        let a = sub_point(c, from, to, f, t, k, n);
+        let b = sub_point(c, from, to, f, t, k + 1, n);
+        self.sub_leg_cache = Some(SubLegCache {
+            from: *from,
+            to: *to,
+            frame_home: home,
+            k,
+            a,
+            b,
+        });
+        (a, b)
     }
 
     fn braking_geo(&self, c: &Ctx) -> GeoPoint {
@@ -142,13 +187,11 @@ impl Navigator {
                 let f = c.frame.to_ned(&from);
                 let n = segments(&f, &t);
                 let mut k = seg.min(n - 1);
-                let mut a = sub_point(c, &from, &to, &f, &t, k, n);
-                let mut b = sub_point(c, &from, &to, &f, &t, k + 1, n);
+                let (mut a, mut b) = self.sub_leg(c, &from, &to, &f, &t, k, n);
                 // Move to the next sub-leg once the vehicle is past the end of this one.
                 while k + 1 < n && (c.pos - a).dot(&(b - a)) >= (b - a).norm_squared() {
                     k += 1;
-                    a = b;
-                    b = sub_point(c, &from, &to, &f, &t, k + 1, n);
+                    (a, b) = self.sub_leg(c, &from, &to, &f, &t, k, n);
                 }
                 if let Step::Fly { seg, .. } = &mut self.step {
                     *seg = k;
