@@ -59,8 +59,9 @@ pub struct FlyOptions {
     pub state_log: Option<Box<dyn Write>>,
 }
 
-/// Distance from `p` to the segment `a → b`.
-fn distance_to_segment(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
+/// Squared distance [m²] from `p` to the segment `a → b` (the square root is taken once,
+/// for the report: this runs every physics step).
+fn distance2_to_segment(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
     let ab = b - a;
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 {
@@ -68,7 +69,7 @@ fn distance_to_segment(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
     } else {
         0.0
     };
-    (a + ab * t - p).norm()
+    (a + ab * t - p).norm_squared()
 }
 
 /// Fly `items` (numbered `numbers` in the file) on vehicle 0 of `cfg`.
@@ -100,7 +101,8 @@ pub fn fly(
     let mut waypoint_miss_m = Vec::new();
     let mut closest: Option<f64> = None;
     let mut distance_m = 0.0;
-    let mut max_xt: f64 = 0.0;
+    // [m²] largest squared distance from the polyline.
+    let mut max_xt2: f64 = 0.0;
     let (mut sum_xt2, mut n_xt) = (0.0, 0u64);
     let mut max_alt_err: f64 = 0.0;
     let mut last_pos = v.plant.body().pos_ned_m;
@@ -155,14 +157,14 @@ pub fn fly(
         // turn onto a new leg begins inside the previous item's acceptance radius).
         let on_line = matches!(v.autopilot.last_task(), FlightTask::Line { .. });
         if let (Some(to), true) = (current_target, on_line) {
-            let d = [prev_leg, last_target.map(|from| (from, to))]
+            let d2 = [prev_leg, last_target.map(|from| (from, to))]
                 .iter()
                 .flatten()
-                .map(|(a, b)| distance_to_segment(&pos, a, b))
+                .map(|(a, b)| distance2_to_segment(&pos, a, b))
                 .fold(f64::INFINITY, f64::min);
-            if d.is_finite() {
-                max_xt = max_xt.max(d);
-                sum_xt2 += d * d;
+            if d2.is_finite() {
+                max_xt2 = max_xt2.max(d2);
+                sum_xt2 += d2;
                 n_xt += 1;
                 // Altitude AMSL against the plan's, while cruising (10 m clear of either end),
                 // every 20 ms.
@@ -190,8 +192,9 @@ pub fn fly(
         }
         if let Some(seq) = current_seq {
             if let Some(p) = targets.get(usize::from(seq)).copied().flatten() {
-                let d = (pos - p).norm();
-                closest = Some(closest.map_or(d, |c: f64| c.min(d)));
+                // Squared here; the square root when the item is reached.
+                let d2 = (pos - p).norm_squared();
+                closest = Some(closest.map_or(d2, |c: f64| c.min(d2)));
             }
         }
         for ev in v.autopilot.take_events() {
@@ -200,7 +203,7 @@ pub fn fly(
                     let n = numbers.get(usize::from(seq)).copied();
                     items_reached.push(n.unwrap_or(u32::from(seq)));
                     if let Some(t) = targets.get(usize::from(seq)).copied().flatten() {
-                        waypoint_miss_m.push(closest.unwrap_or(f64::NAN));
+                        waypoint_miss_m.push(closest.map_or(f64::NAN, f64::sqrt));
                         prev_leg = last_target.map(|from| (from, t));
                         last_target = Some(t);
                     } else if let Some(it) = items.get(usize::from(seq)).filter(|i| i.command == 22)
@@ -340,7 +343,7 @@ pub fn fly(
             f64::INFINITY
         },
         distance_m,
-        max_cross_track_m: max_xt,
+        max_cross_track_m: max_xt2.sqrt(),
         rms_cross_track_m: if n_xt > 0 {
             (sum_xt2 / n_xt as f64).sqrt()
         } else {
