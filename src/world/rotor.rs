@@ -113,8 +113,7 @@ pub fn rotor_wrench(
                 // Hub velocity relative to the air, body FRD.
                 let v_hub = v_air_frd + rate_frd.cross(&r.position_frd_m);
                 let v_ip2 = v_hub.x * v_hub.x + v_hub.y * v_hub.y;
-                let v_ip = v_ip2.sqrt();
-                let mu = v_ip * inv_or; // advance ratio
+                // advance ratio μ = v_ip·inv_or; only μ² is needed on its own
                 let mu2 = v_ip2 * inv_or * inv_or;
                 // inflow ratio: hover induced inflow + climb inflow (air through the disc downwards)
                 let lambda = b.lambda_h - v_hub.z * inv_or;
@@ -122,28 +121,30 @@ pub fn rotor_wrench(
                 // seed 002 (15)
                 // (1/6 + mu^2/4) theta0 - (1 + mu^2) theta_tw/8 - lambda/4
                 let ct = base + mu2 * b.ct_mu2 - lambda / 4.0;
-                // seed 002 (16)
-                let ch = mu * (b.cd_over_4a + 0.25 * lambda * b.ch_lambda);
+                // seed 002 (16) C_H/(σa) = μ · ch_per_mu
+                let ch_per_mu = b.cd_over_4a + 0.25 * lambda * b.ch_lambda;
                 // seed 002 (17)
                 let cq = (1.0 + mu2) * b.cd_over_a / 8.0 + lambda * (base - lambda / 4.0);
-                // seed 002 (18)
-                let cr = mu * (base - lambda / 8.0);
+                // seed 002 (18) C_MR/(σa) = μ · cr_per_mu
+                let cr_per_mu = base - lambda / 8.0;
                 let thrust = kw2 * (ct * b.inv_ct_h).max(0.0);
                 let torque = dw2 * (cq * b.inv_cq_h).max(0.0);
                 f.z = -thrust;
                 m_local.z = -r.spin * torque;
-                if v_ip > 1e-9 {
-                    let s = kw2 * b.inv_ct_h / v_ip;
-                    let h_over_v = ch * s;
-                    let m_over_v = b.radius_m * cr * s * r.spin;
-                    // H-force opposes the in-plane motion of the hub.
-                    f.x = -h_over_v * v_hub.x;
-                    f.y = -h_over_v * v_hub.y;
-                    // Advancing blade lifts more: moment about the direction of motion,
-                    // sign by spin (CW rotor moving forward rolls right).
-                    m_local.x += m_over_v * v_hub.x;
-                    m_local.y += m_over_v * v_hub.y;
-                }
+                // H-force and rolling moment act along the in-plane hub velocity v_ip with
+                // magnitudes ∝ μ = |v_ip|·inv_or: per unit of v_ip the μ cancels into inv_or,
+                // so no |v_ip| (square root) or division by it is needed, and both vanish
+                // smoothly in hover.
+                let s = kw2 * b.inv_ct_h * inv_or;
+                let h_per_v = ch_per_mu * s;
+                let m_per_v = b.radius_m * cr_per_mu * s * r.spin;
+                // H-force opposes the in-plane motion of the hub.
+                f.x = -h_per_v * v_hub.x;
+                f.y = -h_per_v * v_hub.y;
+                // Advancing blade lifts more: moment about the direction of motion,
+                // sign by spin (CW rotor moving forward rolls right).
+                m_local.x += m_per_v * v_hub.x;
+                m_local.y += m_per_v * v_hub.y;
             }
         }
         out.force_frd_n += f;
