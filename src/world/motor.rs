@@ -13,6 +13,25 @@
 use super::airframe::{Airframe, MotorModel};
 
 /// State of one motor.
+
+/// [rad/s] a rotor slower than this has stopped. A spun-down rotor decays exponentially
+/// towards zero; without this floor its speed (and ω² in the thrust) would crawl through
+/// the subnormal floating-point range for thousands of steps, where every operation on it
+/// costs a microcode assist (a disarmed vehicle's step measured 3× slower).
+pub const SPEED_FLUSH_RAD_S: f64 = 1e-6;
+/// [A] a motor current smaller than this is zero (same reason).
+pub const CURRENT_FLUSH_A: f64 = 1e-9;
+
+/// `x`, or 0 when |x| < `floor`.
+#[inline(always)]
+fn flush(x: f64, floor: f64) -> f64 {
+    if x.abs() < floor {
+        0.0
+    } else {
+        x
+    }
+}
+
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MotorState {
     /// [A] winding current.
@@ -64,7 +83,8 @@ impl MotorConst {
         }
     }
 
-    /// Advance one motor by `h` [s] with motor voltage `u` [V] held over the step.
+    /// Advance one motor by `h` [s] with motor voltage `u` [V] held over the step. A
+    /// speed below [`SPEED_FLUSH_RAD_S`] or a current below [`CURRENT_FLUSH_A`] is zero.
     #[inline(always)]
     pub fn step(&self, s: &mut MotorState, u: f64, h: f64) {
         let w = s.speed_rad_s;
@@ -86,8 +106,8 @@ impl MotorConst {
                 let b1 = h * f2;
                 let di = (a11 * b0 - a01 * b1) * inv_det;
                 let dw = (a00 * b1 - a10 * b0) * inv_det;
-                s.current_a = i + di;
-                s.speed_rad_s = (w + dw).max(0.0);
+                s.current_a = flush(i + di, CURRENT_FLUSH_A);
+                s.speed_rad_s = flush((w + dw).max(0.0), SPEED_FLUSH_RAD_S);
             }
             MotorModel::FirstOrder => {
                 // seed 002 (23): J w' = Kphi (u - Kphi w)/R - d w^2 - f w
@@ -97,8 +117,11 @@ impl MotorConst {
                 let jac =
                     -(self.kphi * self.kphi / self.r_ohm + 2.0 * self.d * w + self.f) / self.j;
                 let dw = h * fw / (1.0 - 0.5 * h * jac);
-                s.speed_rad_s = (w + dw).max(0.0);
-                s.current_a = (u - self.kphi * s.speed_rad_s) / self.r_ohm;
+                s.speed_rad_s = flush((w + dw).max(0.0), SPEED_FLUSH_RAD_S);
+                s.current_a = flush(
+                    (u - self.kphi * s.speed_rad_s) / self.r_ohm,
+                    CURRENT_FLUSH_A,
+                );
             }
         }
     }
