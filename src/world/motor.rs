@@ -12,8 +12,6 @@
 
 use super::airframe::{Airframe, MotorModel};
 
-/// State of one motor.
-
 /// [rad/s] a rotor slower than this has stopped. A spun-down rotor decays exponentially
 /// towards zero; without this floor its speed (and ω² in the thrust) would crawl through
 /// the subnormal floating-point range for thousands of steps, where every operation on it
@@ -32,6 +30,7 @@ fn flush(x: f64, floor: f64) -> f64 {
     }
 }
 
+/// State of one motor.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MotorState {
     /// [A] winding current.
