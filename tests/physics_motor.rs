@@ -146,3 +146,27 @@ fn derived_hover_command_holds_the_vehicle_through_esc_motor_and_battery() {
     assert!(az.abs() < 0.01, "{az}");
     assert!(vz.abs() < 0.05, "{vz}");
 }
+
+/// A rotor spun down from hover stops exactly (speed 0, never a subnormal float: those
+/// cost a microcode assist per operation) within a minute, and stays stopped.
+#[test]
+fn a_spun_down_rotor_stops_exactly() {
+    for model in [MotorModel::Dc, MotorModel::FirstOrder] {
+        let mut af = Airframe::x650();
+        af.motor.model = model;
+        let mut p = free_flight(&af);
+        p.set_rotor_speeds(&[af.hover_rotor_speed_rad_s(); 4]);
+        let mut stopped_at = None;
+        for k in 0..60_000 {
+            p.step(&[0.0; 4], 1e-3);
+            for w in p.rotor_speed_rad_s() {
+                assert!(w == 0.0 || w.is_normal(), "{model:?}: speed {w:e} at step {k}");
+            }
+            if stopped_at.is_none() && p.rotor_speed_rad_s() == [0.0; 4] {
+                stopped_at = Some(k);
+            }
+        }
+        assert!(stopped_at.is_some(), "{model:?}: still turning after 60 s");
+        assert_eq!(p.rotor_speed_rad_s(), [0.0; 4]);
+    }
+}
