@@ -303,9 +303,10 @@ impl Autopilot {
         self.navigator.set_utc_start_us(unix_us);
     }
 
-    /// Queue a STATUSTEXT-worthy message from outside the autopilot (e.g. the runner).
+    /// Queue a STATUSTEXT from outside the autopilot (e.g. the runner's lag report). Not
+    /// logged here: the caller logs it once, not once per vehicle of a thousand.
     pub fn report(&mut self, severity: u8, text: String) {
-        self.text(severity, text);
+        self.events.push(Event::Text { severity, text });
     }
 
     /// The current estimate.
