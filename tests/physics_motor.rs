@@ -160,7 +160,10 @@ fn a_spun_down_rotor_stops_exactly() {
         for k in 0..60_000 {
             p.step(&[0.0; 4], 1e-3);
             for w in p.rotor_speed_rad_s() {
-                assert!(w == 0.0 || w.is_normal(), "{model:?}: speed {w:e} at step {k}");
+                assert!(
+                    w == 0.0 || w.is_normal(),
+                    "{model:?}: speed {w:e} at step {k}"
+                );
             }
             if stopped_at.is_none() && p.rotor_speed_rad_s() == [0.0; 4] {
                 stopped_at = Some(k);

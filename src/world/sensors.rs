@@ -166,11 +166,17 @@ impl Sensors {
             self.next_baro_us = time_us;
             time_us
         });
-        let c = self.cfg;
-        let gyro_frd_rad_s =
-            body.rate_frd_rad_s + c.gyro_bias_frd_rad_s + self.n3(c.gyro_noise_rad_s);
-        let accel_frd_m_s2 = plant.specific_force_frd_m_s2() + self.n3(c.accel_noise_m_s2);
+        // The IMU every step: only the fields it needs (a copy of the whole config each
+        // step showed in the profile); the slower sensors read the config when due.
+        let (gyro_bias, gyro_sigma, accel_sigma) = (
+            self.cfg.gyro_bias_frd_rad_s,
+            self.cfg.gyro_noise_rad_s,
+            self.cfg.accel_noise_m_s2,
+        );
+        let gyro_frd_rad_s = body.rate_frd_rad_s + gyro_bias + self.n3(gyro_sigma);
+        let accel_frd_m_s2 = plant.specific_force_frd_m_s2() + self.n3(accel_sigma);
         let gps = if time_us >= self.next_gps_us {
+            let c = self.cfg;
             self.next_gps_us += (1e6 / c.gps_rate_hz.max(0.1)) as u64;
             let fix = (time_us - start) as f64 * 1e-6 >= c.gps_fix_delay_s;
             let e = Vec3::new(
@@ -193,6 +199,7 @@ impl Sensors {
         // Barometer and magnetometer share the 50 Hz slot.
         let baro_fresh = time_us >= self.next_baro_us;
         if baro_fresh {
+            let c = self.cfg;
             self.next_baro_us += (1e6 / c.baro_rate_hz.max(0.1)) as u64;
             self.baro_alt_m = self.start_z_m - body.pos_ned_m.z + self.n() * c.baro_noise_m;
             let att: Quat = body.att;

@@ -185,13 +185,14 @@ impl Mixer {
         let mut rotor_thrust_n = [0.0; 4];
         for i in 0..4 {
             let o = out[i] + m[2][i] * tz * k;
-            // Finite o: clamp to [0, max] with plain comparisons (no NaN handling needed).
-            let t = if !o.is_finite() || o < 0.0 {
-                0.0
-            } else if o > tmax[i] {
+            // Clamp to [0, max] with plain comparisons, the in-range case first; NaN and
+            // ±inf give 0.
+            let t = if o >= 0.0 && o <= tmax[i] {
+                o
+            } else if o > tmax[i] && o < f64::INFINITY {
                 tmax[i]
             } else {
-                o
+                0.0
             };
             rotor_thrust_n[i] = t;
             motor_cmd[i] = self.command_for(t * self.inv_thrust_max_n[i]);
