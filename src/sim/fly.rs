@@ -59,17 +59,34 @@ pub struct FlyOptions {
     pub state_log: Option<Box<dyn Write>>,
 }
 
-/// Squared distance [m²] from `p` to the segment `a → b` (the square root is taken once,
-/// for the report: this runs every physics step).
-fn distance2_to_segment(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + ab * t - p).norm_squared()
+/// A polyline segment `a → b` with what the per-step distance needs precomputed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Segment {
+    a: Vec3,
+    b: Vec3,
+    ab: Vec3,
+    /// 1 / |ab|² (0 for a degenerate segment).
+    inv_len2: f64,
+}
+
+impl Segment {
+    fn new(a: Vec3, b: Vec3) -> Self {
+        let ab = b - a;
+        let len2 = ab.norm_squared();
+        Segment {
+            a,
+            b,
+            ab,
+            inv_len2: if len2 > 0.0 { 1.0 / len2 } else { 0.0 },
+        }
+    }
+
+    /// Squared distance [m²] from `p` to the segment (the square root is taken once, for
+    /// the report: this runs every physics step).
+    fn distance2(&self, p: &Vec3) -> f64 {
+        let t = ((p - self.a).dot(&self.ab) * self.inv_len2).clamp(0.0, 1.0);
+        (self.a + self.ab * t - p).norm_squared()
+    }
 }
 
 /// Fly `items` (numbered `numbers` in the file) on vehicle 0 of `cfg`.
@@ -116,7 +133,10 @@ pub fn fly(
     // positional item reached, and the leg between the two before.
     let mut current_target: Option<Vec3> = None;
     let mut last_target: Option<Vec3> = None;
-    let mut prev_leg: Option<(Vec3, Vec3)> = None;
+    let mut prev_leg: Option<Segment> = None;
+    // The leg being flown (last positional item reached → current one), rebuilt when
+    // either end changes.
+    let mut cur_leg: Option<Segment> = None;
     // (from, to, altitude AMSL of from, of to) of the leg last measured for altitude.
     let mut leg_alts: Option<(Vec3, Vec3, f64, f64)> = None;
 
@@ -157,10 +177,15 @@ pub fn fly(
         // turn onto a new leg begins inside the previous item's acceptance radius).
         let on_line = matches!(v.autopilot.last_task(), FlightTask::Line { .. });
         if let (Some(to), true) = (current_target, on_line) {
-            let d2 = [prev_leg, last_target.map(|from| (from, to))]
+            cur_leg = match (last_target, cur_leg) {
+                (Some(from), Some(l)) if l.a == from && l.b == to => Some(l),
+                (Some(from), _) => Some(Segment::new(from, to)),
+                (None, _) => None,
+            };
+            let d2 = [prev_leg, cur_leg]
                 .iter()
                 .flatten()
-                .map(|(a, b)| distance2_to_segment(&pos, a, b))
+                .map(|l| l.distance2(&pos))
                 .fold(f64::INFINITY, f64::min);
             if d2.is_finite() {
                 max_xt2 = max_xt2.max(d2);
@@ -204,7 +229,7 @@ pub fn fly(
                     items_reached.push(n.unwrap_or(u32::from(seq)));
                     if let Some(t) = targets.get(usize::from(seq)).copied().flatten() {
                         waypoint_miss_m.push(closest.map_or(f64::NAN, f64::sqrt));
-                        prev_leg = last_target.map(|from| (from, t));
+                        prev_leg = last_target.map(|from| Segment::new(from, t));
                         last_target = Some(t);
                     } else if let Some(it) = items.get(usize::from(seq)).filter(|i| i.command == 22)
                     {
