@@ -213,6 +213,8 @@ pub struct Navigator {
     pending: Vec<Event>,
     /// The current sub-leg's ends in NED (see `run::SubLegCache`).
     sub_leg_cache: Option<run::SubLegCache>,
+    /// The current leg's ends in NED.
+    leg_cache: Option<run::SubLegCache>,
 }
 
 impl Navigator {
@@ -242,6 +244,7 @@ impl Navigator {
             takeoff_done: false,
             pending: Vec::with_capacity(16),
             sub_leg_cache: None,
+            leg_cache: None,
         }
     }
 

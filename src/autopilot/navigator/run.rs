@@ -40,8 +40,9 @@ fn sub_point(c: &Ctx, from: &GeoPoint, to: &GeoPoint, f: &Vec3, t: &Vec3, k: u32
     c.frame.to_ned(&g)
 }
 
-/// The ends of one sub-leg, kept while the leg, the sub-leg and the frame stay the same
-/// (each end costs a geodetic round trip; the navigator asks for them every tick).
+/// The NED ends of a leg or of one of its sub-legs, kept while the leg, the sub-leg and the
+/// frame stay the same (each end costs a geodetic conversion; the navigator asks for them
+/// every tick).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct SubLegCache {
     from: GeoPoint,
@@ -70,6 +71,28 @@ impl Navigator {
             pos_ned_m: c.pos,
             yaw_rad: None,
         }
+    }
+
+    /// The NED ends of the leg `from → to`, from the cache while the leg and the frame stay
+    /// the same.
+    fn leg_ned(&mut self, c: &Ctx, from: &GeoPoint, to: &GeoPoint) -> (Vec3, Vec3) {
+        let home = c.frame.home();
+        if let Some(l) = self
+            .leg_cache
+            .filter(|l| l.from == *from && l.to == *to && l.frame_home == home)
+        {
+            return (l.a, l.b);
+        }
+        let (a, b) = (c.frame.to_ned(from), c.frame.to_ned(to));
+        self.leg_cache = Some(SubLegCache {
+            from: *from,
+            to: *to,
+            frame_home: home,
+            k: 0,
+            a,
+            b,
+        });
+        (a, b)
     }
 
     /// Ends `k` and `k + 1` of the `n` sub-legs of `from → to` ([`sub_point`]), from the
@@ -178,13 +201,12 @@ impl Navigator {
                 then,
                 seg,
             } => {
-                let t = c.frame.to_ned(&to);
+                let (f, t) = self.leg_ned(c, &from, &to);
                 let d = t - c.pos;
                 if d.xy().norm() <= acc_rad_m && d.z.abs() <= self.cfg.alt_rad_m {
                     self.arrived(c, to, yaw_rad, then);
                     return None;
                 }
-                let f = c.frame.to_ned(&from);
                 let n = segments(&f, &t);
                 let mut k = seg.min(n - 1);
                 let (mut a, mut b) = self.sub_leg(c, &from, &to, &f, &t, k, n);
