@@ -84,8 +84,12 @@ impl Segment {
     /// Squared distance [m²] from `p` to the segment (the square root is taken once, for
     /// the report: this runs every physics step).
     fn distance2(&self, p: &Vec3) -> f64 {
-        let t = ((p - self.a).dot(&self.ab) * self.inv_len2).clamp(0.0, 1.0);
-        (self.a + self.ab * t - p).norm_squared()
+        (self.a + self.ab * self.along(p) - p).norm_squared()
+    }
+
+    /// Where `p` projects onto the segment, 0 at `a` .. 1 at `b`.
+    fn along(&self, p: &Vec3) -> f64 {
+        ((p - self.a).dot(&self.ab) * self.inv_len2).clamp(0.0, 1.0)
     }
 }
 
@@ -137,8 +141,8 @@ pub fn fly(
     // The leg being flown (last positional item reached → current one), rebuilt when
     // either end changes.
     let mut cur_leg: Option<Segment> = None;
-    // (from, to, altitude AMSL of from, of to) of the leg last measured for altitude.
-    let mut leg_alts: Option<(Vec3, Vec3, f64, f64)> = None;
+    // Altitude AMSL of `cur_leg`'s ends, converted once per leg when first needed.
+    let mut leg_alts: Option<(f64, f64)> = None;
 
     loop {
         let now = clock.now_us();
@@ -179,7 +183,10 @@ pub fn fly(
         if let (Some(to), true) = (current_target, on_line) {
             cur_leg = match (last_target, cur_leg) {
                 (Some(from), Some(l)) if l.a == from && l.b == to => Some(l),
-                (Some(from), _) => Some(Segment::new(from, to)),
+                (Some(from), _) => {
+                    leg_alts = None;
+                    Some(Segment::new(from, to))
+                }
                 (None, _) => None,
             };
             let d2 = [prev_leg, cur_leg]
@@ -193,22 +200,16 @@ pub fn fly(
                 n_xt += 1;
                 // Altitude AMSL against the plan's, while cruising (10 m clear of either end),
                 // every 20 ms.
-                if let (Some(from), true) = (last_target, now.is_multiple_of(20_000)) {
-                    let along = (to - from).norm();
+                if let (Some(l), true) = (cur_leg, now.is_multiple_of(20_000)) {
+                    let (from, along) = (l.a, l.ab.norm());
                     if along > 20.0 && (pos - from).norm() > 10.0 && (pos - to).norm() > 10.0 {
-                        let t = ((pos - from).dot(&(to - from)) / (along * along)).clamp(0.0, 1.0);
-                        // The leg's end altitudes, converted once per leg.
-                        let (a0, a1) = match leg_alts {
-                            Some((f, t, a0, a1)) if f == from && t == to => (a0, a1),
-                            _ => {
-                                let a = (
-                                    home_frame.to_geo(&from).alt_amsl_m,
-                                    home_frame.to_geo(&to).alt_amsl_m,
-                                );
-                                leg_alts = Some((from, to, a.0, a.1));
-                                a
-                            }
-                        };
+                        let t = l.along(&pos);
+                        let (a0, a1) = *leg_alts.get_or_insert_with(|| {
+                            (
+                                home_frame.to_geo(&from).alt_amsl_m,
+                                home_frame.to_geo(&to).alt_amsl_m,
+                            )
+                        });
                         let alt = home_frame.to_geo(&pos).alt_amsl_m;
                         max_alt_err = max_alt_err.max((alt - (a0 + t * (a1 - a0))).abs());
                     }

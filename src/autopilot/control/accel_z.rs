@@ -61,13 +61,12 @@ impl VerticalAccelLoop {
         if !(e.is_finite() && i.kp.is_finite() && i.ki.is_finite() && dt_s.is_finite()) {
             return 0.0;
         }
+        let lim = i.int_lim_m_s2.abs();
         if !i.hold && dt_s > 0.0 {
-            let lim = i.int_lim_m_s2.abs();
             self.integral_m_s2 = (self.integral_m_s2 + i.ki * e * dt_s).clamp(-lim, lim);
         }
         // Never ask for more than the integrator limit in total either: the loop trims
         // the thrust model, it does not fly the vehicle.
-        let lim = i.int_lim_m_s2.abs();
         (i.kp * e + self.integral_m_s2).clamp(-lim, lim)
     }
 }

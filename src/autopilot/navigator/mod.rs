@@ -211,10 +211,11 @@ pub struct Navigator {
     takeoff_done: bool,
     /// Events raised outside `update`, delivered at the next `update`.
     pending: Vec<Event>,
-    /// The current sub-leg's ends in NED (see `run::SubLegCache`).
-    sub_leg_cache: Option<run::SubLegCache>,
+    /// The current sub-leg's ends in NED (see `run::NedEnds`), for sub-leg `sub_leg_k`.
+    sub_leg_cache: Option<run::NedEnds>,
+    sub_leg_k: u32,
     /// The current leg's ends in NED.
-    leg_cache: Option<run::SubLegCache>,
+    leg_cache: Option<run::NedEnds>,
 }
 
 impl Navigator {
@@ -244,6 +245,7 @@ impl Navigator {
             takeoff_done: false,
             pending: Vec::with_capacity(16),
             sub_leg_cache: None,
+            sub_leg_k: 0,
             leg_cache: None,
         }
     }

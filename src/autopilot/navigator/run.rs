@@ -40,17 +40,44 @@ fn sub_point(c: &Ctx, from: &GeoPoint, to: &GeoPoint, f: &Vec3, t: &Vec3, k: u32
     c.frame.to_ned(&g)
 }
 
-/// The NED ends of a leg or of one of its sub-legs, kept while the leg, the sub-leg and the
-/// frame stay the same (each end costs a geodetic conversion; the navigator asks for them
-/// every tick).
+/// NED points `a`, `b` computed for the leg `from → to` in the frame about `frame_home`,
+/// kept while those stay the same (each point costs a geodetic conversion; the navigator
+/// asks for them every tick).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct SubLegCache {
+pub(super) struct NedEnds {
     from: GeoPoint,
     to: GeoPoint,
     frame_home: GeoPoint,
-    k: u32,
     a: Vec3,
     b: Vec3,
+}
+
+impl NedEnds {
+    /// The cached points if `cache` holds them for this leg and frame, else `make()`'s,
+    /// stored.
+    fn get(
+        cache: &mut Option<NedEnds>,
+        c: &Ctx,
+        from: &GeoPoint,
+        to: &GeoPoint,
+        make: impl FnOnce() -> (Vec3, Vec3),
+    ) -> (Vec3, Vec3) {
+        let frame_home = c.frame.home();
+        if let Some(e) =
+            cache.filter(|e| e.from == *from && e.to == *to && e.frame_home == frame_home)
+        {
+            return (e.a, e.b);
+        }
+        let (a, b) = make();
+        *cache = Some(NedEnds {
+            from: *from,
+            to: *to,
+            frame_home,
+            a,
+            b,
+        });
+        (a, b)
+    }
 }
 
 /// At most this many instantaneous steps (DO items, reached items) per tick.
@@ -73,30 +100,15 @@ impl Navigator {
         }
     }
 
-    /// The NED ends of the leg `from → to`, from the cache while the leg and the frame stay
-    /// the same.
+    /// The NED ends of the leg `from → to` (cached, [`NedEnds`]).
     fn leg_ned(&mut self, c: &Ctx, from: &GeoPoint, to: &GeoPoint) -> (Vec3, Vec3) {
-        let home = c.frame.home();
-        if let Some(l) = self
-            .leg_cache
-            .filter(|l| l.from == *from && l.to == *to && l.frame_home == home)
-        {
-            return (l.a, l.b);
-        }
-        let (a, b) = (c.frame.to_ned(from), c.frame.to_ned(to));
-        self.leg_cache = Some(SubLegCache {
-            from: *from,
-            to: *to,
-            frame_home: home,
-            k: 0,
-            a,
-            b,
-        });
-        (a, b)
+        NedEnds::get(&mut self.leg_cache, c, from, to, || {
+            (c.frame.to_ned(from), c.frame.to_ned(to))
+        })
     }
 
-    /// Ends `k` and `k + 1` of the `n` sub-legs of `from → to` ([`sub_point`]), from the
-    /// cache when nothing they depend on changed.
+    /// Ends `k` and `k + 1` of the `n` sub-legs of `from → to` ([`sub_point`]; cached per
+    /// sub-leg, [`NedEnds`]).
     #[allow(clippy::too_many_arguments)]
     fn sub_leg(
         &mut self,
@@ -108,24 +120,16 @@ impl Navigator {
         k: u32,
         n: u32,
     ) -> (Vec3, Vec3) {
-        let home = c.frame.home();
-        if let Some(s) = self
-            .sub_leg_cache
-            .filter(|s| s.k == k && s.from == *from && s.to == *to && s.frame_home == home)
-        {
-            return (s.a, s.b);
+        if self.sub_leg_k != k {
+            self.sub_leg_cache = None;
+            self.sub_leg_k = k;
         }
-        let a = sub_point(c, from, to, f, t, k, n);
-        let b = sub_point(c, from, to, f, t, k + 1, n);
-        self.sub_leg_cache = Some(SubLegCache {
-            from: *from,
-            to: *to,
-            frame_home: home,
-            k,
-            a,
-            b,
-        });
-        (a, b)
+        NedEnds::get(&mut self.sub_leg_cache, c, from, to, || {
+            (
+                sub_point(c, from, to, f, t, k, n),
+                sub_point(c, from, to, f, t, k + 1, n),
+            )
+        })
     }
 
     fn braking_geo(&self, c: &Ctx) -> GeoPoint {
