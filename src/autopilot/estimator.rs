@@ -93,8 +93,16 @@ impl Estimator {
         let w = s.gyro_frd_rad_s;
         // First order in ω·dt (≤ a few mrad per step), renormalised below.
         let h = w * (0.5 * dt);
+        // q + q ⊗ (0, h), the product written out for a pure quaternion (nalgebra's
+        // general product multiplies by the zero part too).
         let q = e.att.into_inner();
-        e.att = Quat::new_unchecked(q + q * nalgebra::Quaternion::new(0.0, h.x, h.y, h.z));
+        let (qw, qx, qy, qz) = (q.w, q.i, q.j, q.k);
+        e.att = Quat::new_unchecked(nalgebra::Quaternion::new(
+            qw + (-(qx * h.x) - qy * h.y - qz * h.z),
+            qx + (qw * h.x + qy * h.z - qz * h.y),
+            qy + (qw * h.y - qx * h.z + qz * h.x),
+            qz + (qw * h.z + qx * h.y - qy * h.x),
+        ));
         e.rate_frd_rad_s = w;
         // Strapdown: a = R·f + g (seed 001 (4-19)).
         let f_ned = e.att * s.accel_frd_m_s2;

@@ -178,12 +178,11 @@ impl Autopilot {
             self.set_home(self.frame.to_geo(&self.estimator.estimate().pos_ned_m));
         }
         self.battery_failsafe();
-        let task = self.choose_task();
-        self.update_landed(&task);
-        self.last_task = task;
+        self.last_task = self.choose_task();
+        self.update_landed();
         let out = self
             .controller
-            .update(&task, self.estimator.estimate(), now_us, dt_s);
+            .update(&self.last_task, self.estimator.estimate(), now_us, dt_s);
         self.motor_cmd = if self.armed { out.motor_cmd } else { [0.0; 4] };
         self.motor_cmd
     }
@@ -549,8 +548,14 @@ impl Autopilot {
         }
     }
 
-    /// Landed-state machine: liftoff, airborne, landing, touchdown.
-    fn update_landed(&mut self, task: &FlightTask) {
+    /// Landed-state machine: liftoff, airborne, landing, touchdown; for the task just
+    /// chosen (`last_task`).
+    fn update_landed(&mut self) {
+        let task = &self.last_task;
+        let (is_takeoff, is_land) = (
+            matches!(task, FlightTask::Takeoff { .. }),
+            matches!(task, FlightTask::Land { .. }),
+        );
         let height = -(self.estimator.estimate().pos_ned_m.z - self.home_ned().z);
         let vz = self.estimator.estimate().vel_ned_m_s.z;
         let before = self.landed;
@@ -566,19 +571,18 @@ impl Autopilot {
                 let in_takeoff = self.mode == FlightMode::Takeoff;
                 if (height > LIFTOFF_HEIGHT_M && !in_takeoff)
                     || (in_takeoff && self.navigator.takeoff_done())
-                    || (height > 2.0 * LIFTOFF_HEIGHT_M
-                        && !matches!(task, FlightTask::Takeoff { .. }))
+                    || (height > 2.0 * LIFTOFF_HEIGHT_M && !is_takeoff)
                 {
                     self.landed = LandedState::InAir;
                 }
             }
             LandedState::InAir => {
-                if matches!(task, FlightTask::Land { .. }) {
+                if is_land {
                     self.landed = LandedState::Landing;
                 }
             }
             LandedState::Landing => {
-                if !matches!(task, FlightTask::Land { .. }) {
+                if !is_land {
                     self.landed = LandedState::InAir;
                 }
             }

@@ -24,6 +24,7 @@ const V: f64 = 9.912_563_035_262_17e-3;
 
 /// The ziggurat tables: `k` acceptance thresholds on |hz|, `w` scale of hz to x, `f` the
 /// density exp(−x²/2) at each layer edge.
+#[derive(Debug)]
 struct Tables {
     k: [u32; LAYERS],
     w: [f64; LAYERS],
@@ -65,6 +66,8 @@ fn tables() -> &'static Tables {
 #[derive(Clone, Debug)]
 pub struct Gaussian {
     rng: Xoshiro256PlusPlus,
+    /// The process's tables, looked up once here rather than at every sample.
+    t: &'static Tables,
 }
 
 impl Gaussian {
@@ -72,13 +75,14 @@ impl Gaussian {
     pub fn new(seed: u64) -> Self {
         Self {
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
+            t: tables(),
         }
     }
 
     /// One standard-normal sample.
     #[inline(always)]
     pub fn sample(&mut self) -> f64 {
-        let t = tables();
+        let t = self.t;
         let bits = self.rng.next_u64();
         let iz = (bits & (LAYERS as u64 - 1)) as usize;
         let hz = (bits >> 32) as u32 as i32;

@@ -151,8 +151,9 @@ impl Mixer {
                 out[i] = rp[i] * k + m[3][i] * thrust_n;
             }
         }
-        // 2. move collective thrust so that every rotor is within [0, max].
-        let inside = (0..4).all(|i| out[i] >= 0.0 && out[i] <= tmax[i]);
+        // 2. move collective thrust so that every rotor is within [0, max]. The range
+        // checks here and below use `&` (no short circuit): four compares, no branches.
+        let inside = (0..4).fold(true, |ok, i| ok & (out[i] >= 0.0) & (out[i] <= tmax[i]));
         let shift = if inside {
             0.0
         } else {
@@ -165,38 +166,46 @@ impl Mixer {
             thrust_changed = true;
         }
         // 3. yaw with what is left: largest k ≤ 1 keeping every rotor within limits.
-        let mut k: f64 = 1.0;
-        let yaw_fits = (0..4).all(|i| {
-            let o = out[i] + m[2][i] * tz;
-            o >= 0.0 && o <= tmax[i]
+        let yaw: [f64; 4] = std::array::from_fn(|i| m[2][i] * tz);
+        let yaw_fits = (0..4).fold(true, |ok, i| {
+            let o = out[i] + yaw[i];
+            ok & (o >= 0.0) & (o <= tmax[i])
         });
-        if !yaw_fits {
+        let mut motor_cmd = [0.0; 4];
+        let mut rotor_thrust_n = [0.0; 4];
+        let mut k: f64 = 1.0;
+        if yaw_fits {
+            // Every rotor is within [0, max] (just checked; NaN fails the check).
             for i in 0..4 {
-                let y = m[2][i] * tz;
+                let t = out[i] + yaw[i];
+                rotor_thrust_n[i] = t;
+                motor_cmd[i] = self.command_for(t * self.inv_thrust_max_n[i]);
+            }
+        } else {
+            for i in 0..4 {
+                let y = yaw[i];
                 if y > 0.0 {
                     k = k.min((tmax[i] - out[i]).max(0.0) / y);
                 } else if y < 0.0 {
                     k = k.min(out[i].max(0.0) / -y);
                 }
             }
+            for i in 0..4 {
+                let o = out[i] + yaw[i] * k;
+                // Clamp to [0, max] with plain comparisons, the in-range case first; NaN
+                // and ±inf give 0.
+                let t = if o >= 0.0 && o <= tmax[i] {
+                    o
+                } else if o > tmax[i] && o < f64::INFINITY {
+                    tmax[i]
+                } else {
+                    0.0
+                };
+                rotor_thrust_n[i] = t;
+                motor_cmd[i] = self.command_for(t * self.inv_thrust_max_n[i]);
+            }
         }
         let saturated_yaw = k < 1.0;
-        let mut motor_cmd = [0.0; 4];
-        let mut rotor_thrust_n = [0.0; 4];
-        for i in 0..4 {
-            let o = out[i] + m[2][i] * tz * k;
-            // Clamp to [0, max] with plain comparisons, the in-range case first; NaN and
-            // ±inf give 0.
-            let t = if o >= 0.0 && o <= tmax[i] {
-                o
-            } else if o > tmax[i] && o < f64::INFINITY {
-                tmax[i]
-            } else {
-                0.0
-            };
-            rotor_thrust_n[i] = t;
-            motor_cmd[i] = self.command_for(t * self.inv_thrust_max_n[i]);
-        }
         MixerOutput {
             motor_cmd,
             rotor_thrust_n,
