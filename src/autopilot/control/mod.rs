@@ -706,11 +706,16 @@ pub fn task_is_valid(task: &FlightTask) -> bool {
     }
 }
 
-/// Every field of the estimate finite (a sum is finite only if all terms are).
+/// Every field of the estimate finite (a sum is finite only if all terms are) and the
+/// attitude a unit quaternion (|q|² within 2e-3 of 1, i.e. |q| within 1e-3: no square
+/// root per step).
 fn estimate_is_finite(e: &StateEstimate) -> bool {
-    let s =
-        e.pos_ned_m.sum() + e.vel_ned_m_s.sum() + e.accel_ned_m_s2.sum() + e.rate_frd_rad_s.sum();
-    s.is_finite() && ok_quat(&e.att)
+    let s = e.pos_ned_m.sum()
+        + e.vel_ned_m_s.sum()
+        + e.accel_ned_m_s2.sum()
+        + e.rate_frd_rad_s.sum()
+        + e.att.coords.sum();
+    s.is_finite() && (e.att.coords.norm_squared() - 1.0).abs() < 2e-3
 }
 
 /// The estimate with any non-finite field replaced by a neutral value.
