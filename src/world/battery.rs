@@ -45,6 +45,10 @@ pub struct BatteryState {
     pub current_a: f64,
     /// [V] last terminal voltage.
     pub voltage_v: f64,
+    /// Table segment of the last OCV lookup (the search starts there: the state of charge
+    /// moves by far less than a segment per step). Only a hint: any value gives the same
+    /// voltage.
+    ocv_segment: usize,
 }
 
 impl BatteryConst {
@@ -82,32 +86,42 @@ impl BatteryConst {
     /// [V] open-circuit voltage of the pack.
     #[inline]
     pub fn ocv_v(&self, s: &BatteryState) -> f64 {
-        self.cells * self.ocv_per_cell_v(self.soc(s))
+        self.cells * self.ocv_per_cell_v_from(self.soc(s), s.ocv_segment).0
     }
 
     /// [V] per-cell open-circuit voltage at state of charge `x`: the same interpolation as
-    /// `airframe::ocv_lookup` (bit for bit), searched from the full end of the table,
-    /// where a flight spends its time (a step costs one or two comparisons, not n).
-    #[inline]
+    /// `airframe::ocv_lookup` (bit for bit), searched from the full end of the table.
+    #[cfg(test)]
     fn ocv_per_cell_v(&self, x: f64) -> f64 {
+        self.ocv_per_cell_v_from(x, self.n.saturating_sub(1)).0
+    }
+
+    /// [`Self::ocv_per_cell_v`] with the segment search started at `hint`; also returns the
+    /// segment found (the next hint). For a monotone table the result does not depend on
+    /// the hint; a step that stays in its segment costs two comparisons.
+    #[inline(always)]
+    fn ocv_per_cell_v_from(&self, x: f64, hint: usize) -> (f64, usize) {
         let n = self.n;
         if n == 0 {
-            return 0.0;
+            return (0.0, hint);
         }
         let (xs, ys) = (&self.soc, &self.ocv);
         if x <= xs[0] {
-            return ys[0];
+            return (ys[0], hint);
         }
         if x > xs[n - 1] || x.is_nan() {
-            return ys[n - 1];
+            return (ys[n - 1], hint);
         }
-        // smallest j >= 1 with x <= xs[j]
-        let mut j = n - 1;
+        // smallest j >= 1 with x <= xs[j] (exists: x <= xs[n - 1]), walking from the hint
+        let mut j = hint.clamp(1, n - 1);
         while j > 1 && x <= xs[j - 1] {
             j -= 1;
         }
+        while x > xs[j] {
+            j += 1;
+        }
         let t = (x - xs[j - 1]) / (xs[j] - xs[j - 1]);
-        ys[j - 1] + t * (ys[j] - ys[j - 1])
+        (ys[j - 1] + t * (ys[j] - ys[j - 1]), j)
     }
 
     /// Draw current `i_a` [A] (avionics included by the caller) for `dt` [s]: updates the
@@ -116,7 +130,9 @@ impl BatteryConst {
     pub fn draw(&self, s: &mut BatteryState, i_a: f64, dt: f64) {
         s.current_a = i_a;
         s.consumed_mah += i_a * dt * (1.0 / 3.6); // A s -> mAh
-        s.voltage_v = (self.ocv_v(s) - self.r_int_ohm * i_a).max(0.0);
+        let (ocv_cell, seg) = self.ocv_per_cell_v_from(self.soc(s), s.ocv_segment);
+        s.ocv_segment = seg;
+        s.voltage_v = (self.cells * ocv_cell - self.r_int_ohm * i_a).max(0.0);
     }
 
     /// Status report.
@@ -160,6 +176,18 @@ mod tests {
         for &x in xs.iter() {
             let want = super::super::airframe::ocv_lookup(xs, ys, x);
             assert_eq!(c.ocv_per_cell_v(x).to_bits(), want.to_bits(), "node {x}");
+        }
+        // any starting segment gives the same bits
+        for k in -20..=1020 {
+            let x = k as f64 * 1e-3;
+            let want = c.ocv_per_cell_v(x).to_bits();
+            for hint in 0..xs.len() + 2 {
+                assert_eq!(
+                    c.ocv_per_cell_v_from(x, hint).0.to_bits(),
+                    want,
+                    "{x} {hint}"
+                );
+            }
         }
         let nan = c.ocv_per_cell_v(f64::NAN);
         assert_eq!(nan, super::super::airframe::ocv_lookup(xs, ys, f64::NAN));
