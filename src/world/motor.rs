@@ -86,43 +86,74 @@ impl MotorConst {
     /// speed below [`SPEED_FLUSH_RAD_S`] or a current below [`CURRENT_FLUSH_A`] is zero.
     #[inline(always)]
     pub fn step(&self, s: &mut MotorState, u: f64, h: f64) {
-        let w = s.speed_rad_s;
+        let (i1, w1) = match self.model {
+            MotorModel::Dc => self.dc_step(s.current_a, s.speed_rad_s, u, h),
+            MotorModel::FirstOrder => self.first_order_step(s.speed_rad_s, u, h),
+        };
+        s.current_a = i1;
+        s.speed_rad_s = w1;
+    }
+
+    /// [`Self::step`] for the four motors at once (the model is matched once, and the four
+    /// independent updates can share vector registers); bit-identical to four `step`s.
+    #[inline(always)]
+    pub fn step4(&self, s: &mut [MotorState; 4], u: &[f64; 4], h: f64) {
+        let mut out = [(0.0, 0.0); 4];
         match self.model {
             MotorModel::Dc => {
-                let i = s.current_a;
-                // seed 000 electrical and mechanical equations
-                let f1 = (u - self.r_ohm * i - self.kphi * w) * self.inv_l;
-                let f2 = (self.kphi * i - self.d * w * w - self.f * w) * self.inv_j;
-                // A = I - h/2 J_f
-                let hl = 0.5 * h * self.inv_l;
-                let hj = 0.5 * h * self.inv_j;
-                let a00 = 1.0 + hl * self.r_ohm;
-                let a01 = hl * self.kphi;
-                let a10 = -hj * self.kphi;
-                let a11 = 1.0 + hj * (2.0 * self.d * w + self.f);
-                let inv_det = 1.0 / (a00 * a11 - a01 * a10);
-                let b0 = h * f1;
-                let b1 = h * f2;
-                let di = (a11 * b0 - a01 * b1) * inv_det;
-                let dw = (a00 * b1 - a10 * b0) * inv_det;
-                s.current_a = flush(i + di, CURRENT_FLUSH_A);
-                s.speed_rad_s = flush((w + dw).max(0.0), SPEED_FLUSH_RAD_S);
+                for k in 0..4 {
+                    out[k] = self.dc_step(s[k].current_a, s[k].speed_rad_s, u[k], h);
+                }
             }
             MotorModel::FirstOrder => {
-                // seed 002 (23): J w' = Kphi (u - Kphi w)/R - d w^2 - f w
-                let fw =
-                    (self.kphi * (u - self.kphi * w) / self.r_ohm - self.d * w * w - self.f * w)
-                        / self.j;
-                let jac =
-                    -(self.kphi * self.kphi / self.r_ohm + 2.0 * self.d * w + self.f) / self.j;
-                let dw = h * fw / (1.0 - 0.5 * h * jac);
-                s.speed_rad_s = flush((w + dw).max(0.0), SPEED_FLUSH_RAD_S);
-                s.current_a = flush(
-                    (u - self.kphi * s.speed_rad_s) / self.r_ohm,
-                    CURRENT_FLUSH_A,
-                );
+                for k in 0..4 {
+                    out[k] = self.first_order_step(s[k].speed_rad_s, u[k], h);
+                }
             }
         }
+        for k in 0..4 {
+            s[k].current_a = out[k].0;
+            s[k].speed_rad_s = out[k].1;
+        }
+    }
+
+    /// seed 000 DC motor, linearly implicit trapezoidal step from current `i` [A] and
+    /// speed `w` [rad/s]: returns the new (current, speed).
+    #[inline(always)]
+    fn dc_step(&self, i: f64, w: f64, u: f64, h: f64) -> (f64, f64) {
+        // seed 000 electrical and mechanical equations
+        let f1 = (u - self.r_ohm * i - self.kphi * w) * self.inv_l;
+        let f2 = (self.kphi * i - self.d * w * w - self.f * w) * self.inv_j;
+        // A = I - h/2 J_f
+        let hl = 0.5 * h * self.inv_l;
+        let hj = 0.5 * h * self.inv_j;
+        let a00 = 1.0 + hl * self.r_ohm;
+        let a01 = hl * self.kphi;
+        let a10 = -hj * self.kphi;
+        let a11 = 1.0 + hj * (2.0 * self.d * w + self.f);
+        let inv_det = 1.0 / (a00 * a11 - a01 * a10);
+        let b0 = h * f1;
+        let b1 = h * f2;
+        let di = (a11 * b0 - a01 * b1) * inv_det;
+        let dw = (a00 * b1 - a10 * b0) * inv_det;
+        (
+            flush(i + di, CURRENT_FLUSH_A),
+            flush((w + dw).max(0.0), SPEED_FLUSH_RAD_S),
+        )
+    }
+
+    /// seed 002 (23) first-order motor, linearly implicit trapezoidal step from speed `w`
+    /// [rad/s]: returns the new (current, speed).
+    #[inline(always)]
+    fn first_order_step(&self, w: f64, u: f64, h: f64) -> (f64, f64) {
+        // seed 002 (23): J w' = Kphi (u - Kphi w)/R - d w^2 - f w
+        let fw =
+            (self.kphi * (u - self.kphi * w) / self.r_ohm - self.d * w * w - self.f * w) / self.j;
+        let jac = -(self.kphi * self.kphi / self.r_ohm + 2.0 * self.d * w + self.f) / self.j;
+        let dw = h * fw / (1.0 - 0.5 * h * jac);
+        let w1 = flush((w + dw).max(0.0), SPEED_FLUSH_RAD_S);
+        let i1 = flush((u - self.kphi * w1) / self.r_ohm, CURRENT_FLUSH_A);
+        (i1, w1)
     }
 
     /// [A] current of a motor that holds speed `w` in steady state.
@@ -150,6 +181,33 @@ mod tests {
             "{} vs {w}",
             s.speed_rad_s
         );
+    }
+
+    #[test]
+    fn step4_is_four_steps() {
+        for model in [MotorModel::Dc, MotorModel::FirstOrder] {
+            let mut a = Airframe::x650();
+            a.motor.model = model;
+            let c = MotorConst::new(&a);
+            let mut one = [MotorState::default(); 4];
+            let mut four = one;
+            for n in 0..500 {
+                let u = [
+                    12.0,
+                    3.0 + n as f64 * 0.01,
+                    0.0,
+                    if n < 250 { 16.0 } else { 0.0 },
+                ];
+                for k in 0..4 {
+                    c.step(&mut one[k], u[k], 1e-3);
+                }
+                c.step4(&mut four, &u, 1e-3);
+                for k in 0..4 {
+                    assert_eq!(one[k].current_a.to_bits(), four[k].current_a.to_bits());
+                    assert_eq!(one[k].speed_rad_s.to_bits(), four[k].speed_rad_s.to_bits());
+                }
+            }
+        }
     }
 
     #[test]

@@ -169,21 +169,21 @@ impl Plant {
         let mut w_dot = [0.0; 4];
         match drive {
             Drive::Esc(cmd) => {
-                for (k, m) in self.motors.iter_mut().enumerate() {
-                    let c = clean(cmd[k], 0.0, 1.0);
-                    let u = c * v_batt;
-                    let i_start = m.current_a;
-                    self.motor_c.step(m, u, dt);
+                let i_start = self.motor_current_a();
+                let duty = cmd.map(|c| clean(c, 0.0, 1.0));
+                self.motor_c
+                    .step4(&mut self.motors, &duty.map(|c| c * v_batt), dt);
+                for k in 0..4 {
                     // ideal ESC: battery current = duty × motor current (mean over the step)
-                    i_batt += c * 0.5 * (i_start + m.current_a);
+                    i_batt += duty[k] * 0.5 * (i_start[k] + self.motors[k].current_a);
                 }
             }
             Drive::Voltages(u) => {
-                for (k, m) in self.motors.iter_mut().enumerate() {
-                    let uk = clean(u[k], 0.0, 1e3);
-                    let i_start = m.current_a;
-                    self.motor_c.step(m, uk, dt);
-                    i_batt += uk * 0.5 * (i_start + m.current_a) * inv_vb;
+                let i_start = self.motor_current_a();
+                let u = u.map(|uk| clean(uk, 0.0, 1e3));
+                self.motor_c.step4(&mut self.motors, &u, dt);
+                for k in 0..4 {
+                    i_batt += u[k] * 0.5 * (i_start[k] + self.motors[k].current_a) * inv_vb;
                 }
             }
             Drive::Speeds(w) => {
