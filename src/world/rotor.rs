@@ -97,63 +97,84 @@ pub fn rotor_wrench(
     rate_frd: &Vec3,
 ) -> RotorWrench {
     let mut out = RotorWrench::default();
-    for i in 0..4 {
-        let r = &rotors[i];
-        let wi = w[i];
-        let kw2 = r.thrust_coeff * wi * wi;
-        let dw2 = r.torque_coeff * wi * wi;
-        // seed 000 / seed 001 (4-21): T = k w^2 along -z FRD; Q = d w^2.
-        let mut f = Vec3::new(0.0, 0.0, -kw2);
-        // Reaction of the drag torque on the body: -spin d w^2 about +z FRD (seed 001 (4-17)).
-        let mut m_local = Vec3::new(0.0, 0.0, -r.spin * dw2);
-        if let Some(b) = blade {
-            let omega_r = wi * b.radius_m;
-            if omega_r > 1.0 {
-                let inv_or = 1.0 / omega_r;
-                // Hub velocity relative to the air, body FRD.
-                let v_hub = v_air_frd + rate_frd.cross(&r.position_frd_m);
-                let v_ip2 = v_hub.x * v_hub.x + v_hub.y * v_hub.y;
-                // advance ratio μ = v_ip·inv_or; only μ² is needed on its own
-                let mu2 = v_ip2 * inv_or * inv_or;
-                // inflow ratio: hover induced inflow + climb inflow (air through the disc downwards)
-                let lambda = b.lambda_h - v_hub.z * inv_or;
-                let base = b.base;
-                // seed 002 (15)
-                // (1/6 + mu^2/4) theta0 - (1 + mu^2) theta_tw/8 - lambda/4
-                let ct = base + mu2 * b.ct_mu2 - lambda / 4.0;
-                // seed 002 (16) C_H/(σa) = μ · ch_per_mu
-                let ch_per_mu = b.cd_over_4a + 0.25 * lambda * b.ch_lambda;
-                // seed 002 (17)
-                let cq = (1.0 + mu2) * b.cd_over_a / 8.0 + lambda * (base - lambda / 4.0);
-                // seed 002 (18) C_MR/(σa) = μ · cr_per_mu
-                let cr_per_mu = base - lambda / 8.0;
-                let thrust = kw2 * (ct * b.inv_ct_h).max(0.0);
-                let torque = dw2 * (cq * b.inv_cq_h).max(0.0);
-                f.z = -thrust;
-                m_local.z = -r.spin * torque;
-                // H-force and rolling moment act along the in-plane hub velocity v_ip with
-                // magnitudes ∝ μ = |v_ip|·inv_or: per unit of v_ip the μ cancels into inv_or,
-                // so no |v_ip| (square root) or division by it is needed, and both vanish
-                // smoothly in hover.
-                let s = kw2 * b.inv_ct_h * inv_or;
-                let h_per_v = ch_per_mu * s;
-                let m_per_v = b.radius_m * cr_per_mu * s * r.spin;
-                // H-force opposes the in-plane motion of the hub.
-                f.x = -h_per_v * v_hub.x;
-                f.y = -h_per_v * v_hub.y;
-                // Advancing blade lifts more: moment about the direction of motion,
-                // sign by spin (CW rotor moving forward rolls right).
-                m_local.x += m_per_v * v_hub.x;
-                m_local.y += m_per_v * v_hub.y;
-            }
-        }
-        out.force_frd_n += f;
-        out.moment_frd_n_m += r.position_frd_m.cross(&f) + m_local;
-        // Reaction to the rotor's angular acceleration: -spin J w_dot about +z.
-        out.moment_frd_n_m.z -= r.spin * r.inertia_kg_m2 * w_dot[i];
-        out.momentum_frd.z += r.spin * r.inertia_kg_m2 * wi;
-    }
+    // Straight-line, one rotor after another (no loop counter, the rotor's constants at
+    // fixed offsets); the same operations in the same order as a loop over the rotors.
+    let mut add = |i: usize| {
+        for_rotor(
+            &mut out, &rotors[i], blade, w[i], w_dot[i], v_air_frd, rate_frd,
+        )
+    };
+    add(0);
+    add(1);
+    add(2);
+    add(3);
     out
+}
+
+/// Add rotor `r`'s force, moment and angular momentum at speed `wi` [rad/s] and
+/// acceleration `w_dot` [rad/s²] to `out` (see [`rotor_wrench`]).
+#[inline(always)]
+fn for_rotor(
+    out: &mut RotorWrench,
+    r: &RotorGeometry,
+    blade: Option<&BladeConst>,
+    wi: f64,
+    w_dot: f64,
+    v_air_frd: &Vec3,
+    rate_frd: &Vec3,
+) {
+    let kw2 = r.thrust_coeff * wi * wi;
+    let dw2 = r.torque_coeff * wi * wi;
+    // seed 000 / seed 001 (4-21): T = k w^2 along -z FRD; Q = d w^2.
+    let mut f = Vec3::new(0.0, 0.0, -kw2);
+    // Reaction of the drag torque on the body: -spin d w^2 about +z FRD (seed 001 (4-17)).
+    let mut m_local = Vec3::new(0.0, 0.0, -r.spin * dw2);
+    if let Some(b) = blade {
+        let omega_r = wi * b.radius_m;
+        if omega_r > 1.0 {
+            let inv_or = 1.0 / omega_r;
+            // Hub velocity relative to the air, body FRD.
+            let v_hub = v_air_frd + rate_frd.cross(&r.position_frd_m);
+            let v_ip2 = v_hub.x * v_hub.x + v_hub.y * v_hub.y;
+            // advance ratio μ = v_ip·inv_or; only μ² is needed on its own
+            let mu2 = v_ip2 * inv_or * inv_or;
+            // inflow ratio: hover induced inflow + climb inflow (air through the disc downwards)
+            let lambda = b.lambda_h - v_hub.z * inv_or;
+            let base = b.base;
+            // seed 002 (15)
+            // (1/6 + mu^2/4) theta0 - (1 + mu^2) theta_tw/8 - lambda/4
+            let ct = base + mu2 * b.ct_mu2 - lambda / 4.0;
+            // seed 002 (16) C_H/(σa) = μ · ch_per_mu
+            let ch_per_mu = b.cd_over_4a + 0.25 * lambda * b.ch_lambda;
+            // seed 002 (17)
+            let cq = (1.0 + mu2) * b.cd_over_a / 8.0 + lambda * (base - lambda / 4.0);
+            // seed 002 (18) C_MR/(σa) = μ · cr_per_mu
+            let cr_per_mu = base - lambda / 8.0;
+            let thrust = kw2 * (ct * b.inv_ct_h).max(0.0);
+            let torque = dw2 * (cq * b.inv_cq_h).max(0.0);
+            f.z = -thrust;
+            m_local.z = -r.spin * torque;
+            // H-force and rolling moment act along the in-plane hub velocity v_ip with
+            // magnitudes ∝ μ = |v_ip|·inv_or: per unit of v_ip the μ cancels into inv_or,
+            // so no |v_ip| (square root) or division by it is needed, and both vanish
+            // smoothly in hover.
+            let s = kw2 * b.inv_ct_h * inv_or;
+            let h_per_v = ch_per_mu * s;
+            let m_per_v = b.radius_m * cr_per_mu * s * r.spin;
+            // H-force opposes the in-plane motion of the hub.
+            f.x = -h_per_v * v_hub.x;
+            f.y = -h_per_v * v_hub.y;
+            // Advancing blade lifts more: moment about the direction of motion,
+            // sign by spin (CW rotor moving forward rolls right).
+            m_local.x += m_per_v * v_hub.x;
+            m_local.y += m_per_v * v_hub.y;
+        }
+    }
+    out.force_frd_n += f;
+    out.moment_frd_n_m += r.position_frd_m.cross(&f) + m_local;
+    // Reaction to the rotor's angular acceleration: -spin J w_dot about +z.
+    out.moment_frd_n_m.z -= r.spin * r.inertia_kg_m2 * w_dot;
+    out.momentum_frd.z += r.spin * r.inertia_kg_m2 * wi;
 }
 
 #[cfg(test)]
