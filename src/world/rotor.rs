@@ -99,15 +99,37 @@ pub fn rotor_wrench(
     let mut out = RotorWrench::default();
     // Straight-line, one rotor after another (no loop counter, the rotor's constants at
     // fixed offsets); the same operations in the same order as a loop over the rotors.
-    let mut add = |i: usize| {
-        for_rotor(
-            &mut out, &rotors[i], blade, w[i], w_dot[i], v_air_frd, rate_frd,
-        )
-    };
-    add(0);
-    add(1);
-    add(2);
-    add(3);
+    // The blade-element option is matched once, not per rotor.
+    match blade {
+        Some(b) => {
+            let mut add = |i: usize| {
+                for_rotor(
+                    &mut out,
+                    &rotors[i],
+                    Some(b),
+                    w[i],
+                    w_dot[i],
+                    v_air_frd,
+                    rate_frd,
+                )
+            };
+            add(0);
+            add(1);
+            add(2);
+            add(3);
+        }
+        None => {
+            let mut add = |i: usize| {
+                for_rotor(
+                    &mut out, &rotors[i], None, w[i], w_dot[i], v_air_frd, rate_frd,
+                )
+            };
+            add(0);
+            add(1);
+            add(2);
+            add(3);
+        }
+    }
     out
 }
 
