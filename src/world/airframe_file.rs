@@ -665,6 +665,21 @@ fn component_inertia(b: &BodyBox, m: &Motor, p: &Propeller, rotors: &[RotorGeome
         i += prop_local + shift(p.mass_kg, &pos);
         i += motor_local + shift(m.mass_kg, &pos);
     }
+    clean_products_of_inertia(i)
+}
+
+/// Products of inertia smaller than 1e-12 of the largest moment set to exactly 0: they are
+/// rounding noise of a symmetric layout (rotor positions from cos 45° and sin 45°, which
+/// differ in the last bit), not mass distribution, and an exactly diagonal tensor lets
+/// the rigid body and the rate loop take their diagonal paths.
+fn clean_products_of_inertia(mut i: Mat3) -> Mat3 {
+    let tol = 1e-12 * i.diagonal().amax();
+    for (r, c) in [(0, 1), (0, 2), (1, 2)] {
+        if i[(r, c)].abs() < tol && i[(c, r)].abs() < tol {
+            i[(r, c)] = 0.0;
+            i[(c, r)] = 0.0;
+        }
+    }
     i
 }
 
@@ -784,5 +799,26 @@ mod tests {
         let im_zz = 2.0 * mm * (rm * rm + 2.0 * r * r);
         assert!((a.inertia_kg_m2[(0, 0)] - (ib + ir_xx + im_xx)).abs() < 1e-12);
         assert!((a.inertia_kg_m2[(2, 2)] - (mb * ab * ab / 6.0 + ir_zz + im_zz)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rounding_noise_in_the_products_of_inertia_is_zero_and_real_products_stay() {
+        // The X layout's rotor positions (cos 45°, sin 45°) leave ~1e-19 kg m² in the
+        // products of inertia; the composed x650 tensor is exactly diagonal.
+        let a = parse(X650_TOML, "x650.toml").unwrap();
+        let i = a.inertia_kg_m2;
+        assert!(
+            i[(0, 1)] == 0.0 && i[(0, 2)] == 0.0 && i[(1, 2)] == 0.0,
+            "{i}"
+        );
+        assert!(i == i.transpose());
+        let mut j = Mat3::from_diagonal(&Vec3::new(0.03, 0.03, 0.05));
+        j[(0, 1)] = -8.67e-19;
+        j[(1, 0)] = -8.67e-19;
+        j[(0, 2)] = 1e-6; // a real product of inertia (a tenth of a gram-metre² off axis)
+        j[(2, 0)] = 1e-6;
+        let c = clean_products_of_inertia(j);
+        assert_eq!((c[(0, 1)], c[(1, 0)]), (0.0, 0.0));
+        assert_eq!((c[(0, 2)], c[(2, 0)]), (1e-6, 1e-6));
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! PID per axis with the derivative on the (low-pass filtered) measurement, feed-forward
 //! on the setpoint, and an integrator that stops while the mixer saturates the axis or
-//! the vehicle is on the ground. Euler's equation (seed 001 (4-21)) turns the commanded
+//! the vehicle is on the ground. Euler's equation (seed 001 (4-14)) turns the commanded
 //! angular acceleration into torque: τ = J·α + ω × J·ω.
 
 use super::params::Gains;
@@ -23,6 +23,9 @@ pub struct RateFlags {
 #[derive(Clone, Debug)]
 pub struct RateControl {
     inertia_kg_m2: Mat3,
+    /// The diagonal of the inertia when the tensor is exactly diagonal (the usual case:
+    /// τ = J·α + ω × J·ω then needs three products per term instead of nine).
+    inertia_diag_kg_m2: Option<Vec3>,
     integral_rad_s2: Vec3,
     prev_rate_frd_rad_s: Option<Vec3>,
     /// [rad/s²] filtered derivative of the measured rate.
@@ -34,8 +37,11 @@ pub struct RateControl {
 impl RateControl {
     /// Rate loop for a body of inertia `inertia_kg_m2` (body FRD about the CoM).
     pub fn new(inertia_kg_m2: Mat3) -> Self {
+        let off_diagonal_zero =
+            (0..3).all(|r| (0..3).all(|c| r == c || inertia_kg_m2[(r, c)] == 0.0));
         Self {
             inertia_kg_m2,
+            inertia_diag_kg_m2: off_diagonal_zero.then(|| inertia_kg_m2.diagonal()),
             integral_rad_s2: Vec3::zeros(),
             prev_rate_frd_rad_s: None,
             rate_dot_frd_rad_s2: Vec3::zeros(),
@@ -101,8 +107,16 @@ impl RateControl {
                 }
             }
         }
-        let j = &self.inertia_kg_m2;
-        let tau = j * alpha + rate_frd_rad_s.cross(&(j * rate_frd_rad_s));
+        // seed 001 (4-14): τ = J·α + ω × (J·ω)
+        let tau = match self.inertia_diag_kg_m2 {
+            Some(d) => {
+                d.component_mul(&alpha) + rate_frd_rad_s.cross(&d.component_mul(rate_frd_rad_s))
+            }
+            None => {
+                let j = &self.inertia_kg_m2;
+                j * alpha + rate_frd_rad_s.cross(&(j * rate_frd_rad_s))
+            }
+        };
         if tau.iter().all(|v| v.is_finite()) {
             tau
         } else {
