@@ -139,8 +139,9 @@ pub fn fly(
     let mut last_target: Option<Vec3> = None;
     let mut prev_leg: Option<Segment> = None;
     // The leg being flown (last positional item reached → current one), rebuilt when
-    // either end changes.
+    // either end changes (`leg_stale`).
     let mut cur_leg: Option<Segment> = None;
+    let mut leg_stale = true;
     // Altitude AMSL of `cur_leg`'s ends, converted once per leg when first needed.
     let mut leg_alts: Option<(f64, f64)> = None;
 
@@ -181,19 +182,19 @@ pub fn fly(
         // turn onto a new leg begins inside the previous item's acceptance radius).
         let on_line = matches!(v.autopilot.last_task(), FlightTask::Line { .. });
         if let (Some(to), true) = (current_target, on_line) {
-            cur_leg = match (last_target, cur_leg) {
-                (Some(from), Some(l)) if l.a == from && l.b == to => Some(l),
-                (Some(from), _) => {
-                    leg_alts = None;
-                    Some(Segment::new(from, to))
-                }
-                (None, _) => None,
-            };
-            let d2 = [prev_leg, cur_leg]
-                .iter()
-                .flatten()
-                .map(|l| l.distance2(&pos))
-                .fold(f64::INFINITY, f64::min);
+            if leg_stale {
+                // An end moved (an item was reached or the current item changed).
+                leg_stale = false;
+                leg_alts = None;
+                cur_leg = last_target.map(|from| Segment::new(from, to));
+            }
+            let mut d2 = f64::INFINITY;
+            if let Some(l) = &prev_leg {
+                d2 = l.distance2(&pos);
+            }
+            if let Some(l) = &cur_leg {
+                d2 = d2.min(l.distance2(&pos));
+            }
             if d2.is_finite() {
                 max_xt2 = max_xt2.max(d2);
                 sum_xt2 += d2;
@@ -232,6 +233,7 @@ pub fn fly(
                         waypoint_miss_m.push(closest.map_or(f64::NAN, f64::sqrt));
                         prev_leg = last_target.map(|from| Segment::new(from, t));
                         last_target = Some(t);
+                        leg_stale = true;
                     } else if let Some(it) = items.get(usize::from(seq)).filter(|i| i.command == 22)
                     {
                         // Take-off: the polyline starts at the take-off altitude above the
@@ -244,6 +246,7 @@ pub fn fly(
                             _ => pos.z,
                         };
                         last_target = Some(Vec3::new(pos.x, pos.y, z));
+                        leg_stale = true;
                     }
                 }
                 Event::MissionCurrentChanged { seq } => {
@@ -252,6 +255,7 @@ pub fn fly(
                     // Items without a position (RTL, LAND in place, DO items) are not
                     // part of the polyline.
                     current_target = targets.get(usize::from(seq)).copied().flatten();
+                    leg_stale = true;
                 }
                 Event::MissionStateChanged(MissionState::Complete) => mission_done = true,
                 Event::Text { severity, text } => {
