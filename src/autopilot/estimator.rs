@@ -73,6 +73,7 @@ impl Estimator {
     }
 
     /// Fold in one sensor sample and return the new estimate.
+    #[inline]
     pub fn update(&mut self, s: &SensorSample) -> &StateEstimate {
         // A sum is finite only if every term is.
         let valid = (s.gyro_frd_rad_s.sum() + s.accel_frd_m_s2.sum() + s.mag_frd.sum()).is_finite();

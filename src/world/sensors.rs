@@ -158,6 +158,7 @@ impl Sensors {
     }
 
     /// Sample every sensor due at `time_us` (call once per physics step).
+    #[inline]
     pub fn sample(&mut self, plant: &Plant, time_us: u64) -> SensorSample {
         let body = plant.body();
         let start = *self.start_us.get_or_insert_with(|| {

@@ -56,6 +56,7 @@ impl VerticalAccelLoop {
 
     /// [m/s²] upward acceleration to add to the commanded one (negative = less lift),
     /// after `dt_s` [s]. Non-finite inputs give 0 and leave the state untouched.
+    #[inline]
     pub fn update(&mut self, i: &AccelInput, dt_s: f64) -> f64 {
         let e = i.acc_ned_z_m_s2 - i.acc_cmd_ned_z_m_s2;
         if !(e.is_finite() && i.kp.is_finite() && i.ki.is_finite() && dt_s.is_finite()) {

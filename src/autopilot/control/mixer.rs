@@ -130,6 +130,7 @@ impl Mixer {
     }
 
     /// Allocate `torque_frd_nm` and `thrust_n` (collective, upward along −z).
+    #[inline]
     pub fn mix(&self, torque_frd_nm: &Vec3, thrust_n: f64) -> MixerOutput {
         let m = &self.cols;
         let tmax = &self.thrust_max_n;

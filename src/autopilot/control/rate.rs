@@ -62,6 +62,7 @@ impl RateControl {
     }
 
     /// [N·m] torque setpoint, body FRD, for `rate_sp_frd_rad_s` given the measured rate.
+    #[inline]
     pub fn update(
         &mut self,
         g: &Gains,
