@@ -158,6 +158,7 @@ impl Autopilot {
     }
 
     /// One control tick: sensors in, motor commands (0..1) out. Called every physics step.
+    #[inline]
     pub fn update(
         &mut self,
         sample: &SensorSample,

@@ -147,6 +147,7 @@ impl Plant {
         self.step_drive(Drive::Voltages(u_v), dt_s);
     }
 
+    #[inline]
     fn step_drive(&mut self, drive: Drive, dt_s: f64) {
         let dt = if dt_s.is_finite() && dt_s > 0.0 {
             dt_s

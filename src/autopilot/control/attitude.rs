@@ -40,6 +40,7 @@ pub fn tilt_rad(att: &Quat) -> f64 {
 
 /// [rad/s] body-rate setpoint (FRD) to go from `att` to `att_sp`, plus `yaw_rate_ff_rad_s`
 /// (world-z yaw rate feed-forward), limited per axis.
+#[inline]
 pub fn rate_setpoint(g: &Gains, att: &Quat, att_sp: &Quat, yaw_rate_ff_rad_s: f64) -> Vec3 {
     let q = *att.quaternion();
     let e_z = att * Vec3::z();

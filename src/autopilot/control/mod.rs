@@ -338,6 +338,7 @@ impl Controller {
 
     /// One tick: `task` to fly, the state estimate, simulated time `now_us` [µs] and the
     /// time since the previous call `dt_s` [s]. Call every physics step.
+    #[inline]
     pub fn update(
         &mut self,
         task: &FlightTask,
