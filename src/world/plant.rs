@@ -212,6 +212,22 @@ impl Plant {
         self.batt_c.draw(&mut self.batt, i_batt, dt);
         // --- wind -----------------------------------------------------------------------
         self.wind_ned = self.wind.step(dt);
+        // --- at rest ---------------------------------------------------------------------
+        // On the gear, still, with every rotor stopped, nothing can move the body: the
+        // ground holds it up and friction holds it against wind drag. Its state stays as
+        // it is (no RK4 step for the ground phase to undo), which also keeps wind drag
+        // from creeping a parked vehicle across the ground.
+        if self.contact == GroundContact::OnGround
+            && w0 == [0.0; 4]
+            && w1 == [0.0; 4]
+            && self.body.vel_ned_m_s == Vec3::zeros()
+            && self.body.rate_frd_rad_s == Vec3::zeros()
+        {
+            self.wrench = RotorWrench::default();
+            self.accel_ned = Vec3::zeros();
+            self.time_s += dt;
+            return;
+        }
         // --- rotor forces ---------------------------------------------------------------
         // One rotation matrix for the rotors' inflow and the first RK4 stage.
         let r0 = rot_matrix(self.body.att.quaternion());
@@ -366,6 +382,30 @@ impl Plant {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_parked_vehicle_in_gusty_wind_stays_exactly_where_it_is() {
+        // Rotors stopped on the gear: wind drag must not creep it over the ground (an RK4
+        // step undone only in z and velocity used to move it ≈ 1e-7 m a step).
+        let a = Airframe::x650();
+        let cfg = PlantConfig {
+            wind: WindConfig::from_speed_direction(10.0, 90.0, 3.0),
+            ..PlantConfig::default()
+        };
+        let mut p = Plant::new(&a, cfg);
+        let start = *p.body();
+        for _ in 0..20_000 {
+            p.step(&[0.0; 4], 1e-3);
+        }
+        assert_eq!(p.contact(), GroundContact::OnGround);
+        assert_eq!(*p.body(), start);
+        assert_eq!(p.accel_ned_m_s2(), Vec3::zeros());
+        // The rotors spin up and it lifts off as before.
+        for _ in 0..3000 {
+            p.step(&[0.8; 4], 1e-3);
+        }
+        assert_eq!(p.contact(), GroundContact::Airborne);
+    }
 
     #[test]
     fn rests_on_ground_without_sinking_and_accelerometer_reads_minus_g() {
