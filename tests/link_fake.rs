@@ -464,13 +464,47 @@ pub fn acks(rx: &[Rx]) -> Vec<(MavHeader, COMMAND_ACK_DATA)> {
         .collect()
 }
 
+/// The STATUSTEXTs as a ground station shows them: a chunked one (MAVLink 2 `id` ≠ 0) is
+/// reassembled from its chunks, which must come in `chunk_seq` order, every chunk but
+/// the last exactly 50 bytes and the last shorter (the protocol's end marker).
 pub fn texts(rx: &[Rx]) -> Vec<String> {
-    rx.iter()
-        .filter_map(|r| match &r.msg {
-            MavMessage::STATUSTEXT(t) => Some(t.text.to_str().unwrap_or("").to_string()),
-            _ => None,
-        })
-        .collect()
+    let mut out = Vec::new();
+    let mut pending: Vec<(u16, u8, Vec<u8>)> = Vec::new();
+    for r in rx {
+        let MavMessage::STATUSTEXT(t) = &r.msg else {
+            continue;
+        };
+        let data = &t.text[..];
+        let n = data.iter().position(|b| *b == 0).unwrap_or(data.len());
+        if t.id == 0 {
+            out.push(String::from_utf8(data[..n].to_vec()).expect("UTF-8 text"));
+            continue;
+        }
+        let k = match pending.iter().position(|p| p.0 == t.id) {
+            Some(k) => k,
+            None => {
+                assert_eq!(t.chunk_seq, 0, "chunked text {} starts at chunk 0", t.id);
+                pending.push((t.id, 0, Vec::new()));
+                pending.len() - 1
+            }
+        };
+        assert_eq!(
+            t.chunk_seq, pending[k].1,
+            "chunks of text {} in order",
+            t.id
+        );
+        pending[k].1 += 1;
+        pending[k].2.extend_from_slice(&data[..n]);
+        if n < data.len() {
+            let (_, _, bytes) = pending.remove(k);
+            out.push(String::from_utf8(bytes).expect("UTF-8 text"));
+        }
+    }
+    assert!(
+        pending.is_empty(),
+        "unterminated chunked STATUSTEXT: {pending:?}"
+    );
+    out
 }
 
 pub fn count(rx: &[Rx], msgid: u32) -> usize {

@@ -337,8 +337,10 @@ fn failed_uploads_leave_the_stored_mission_untouched() {
             MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
         ),
     ];
+    let mut all_texts = Vec::new();
     for (bad, expect) in cases {
         let (acks, texts, h) = failing_upload(bad);
+        all_texts.extend(texts.clone());
         assert_eq!(acks, vec![expect]);
         assert_eq!(texts.len(), 1, "a STATUSTEXT says why: {texts:?}");
         // ... naming the item: "mission rejected: item 1: latitude out of range".
@@ -348,6 +350,13 @@ fn failed_uploads_leave_the_stored_mission_untouched() {
             "stored mission untouched after {expect:?}"
         );
     }
+    // A reason longer than one STATUSTEXT (50 bytes) arrives whole, in MAVLink 2 chunks.
+    assert!(
+        all_texts
+            .iter()
+            .any(|t| t == "mission rejected at item 1: jump target outside mission"),
+        "{all_texts:?}"
+    );
 }
 
 #[test]

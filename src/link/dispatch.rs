@@ -145,7 +145,7 @@ impl VehicleLink {
                     None => Some(format!("mode {main}/{sub} not supported")),
                 };
                 if let Some(t) = text {
-                    self.net.send_to(&from, &telemetry::statustext(4, &t));
+                    self.net.send_text_to(&from, 4, &t);
                 }
             }
             MavMessage::MISSION_COUNT(m) => {
@@ -179,7 +179,7 @@ impl VehicleLink {
                 let r = v.command(Command::SetMissionCurrent(m.seq));
                 let (_, text) = commands::map_result(&r);
                 if let Some(t) = text {
-                    self.net.send_to(&from, &telemetry::statustext(4, t));
+                    self.net.send_text_to(&from, 4, t);
                 }
                 let mut msg = telemetry::mission_current(v.status());
                 if let (MavMessage::MISSION_CURRENT(mc), true) = (&mut msg, text.is_none()) {
@@ -238,10 +238,8 @@ impl VehicleLink {
                 self.stats.setpoints_dropped += 1;
                 if !self.warned_setpoint {
                     self.warned_setpoint = true;
-                    self.net.send_to(
-                        &from,
-                        &telemetry::statustext(4, "setpoint dropped: no usable field"),
-                    );
+                    self.net
+                        .send_text_to(&from, 4, "setpoint dropped: no usable field");
                 }
             }
         }

@@ -9,7 +9,6 @@ use crate::autopilot::mission::{ItemError, ItemErrorKind, MissionFrame, MissionI
 use mavlink::dialects::common::*;
 use mavlink::Message;
 
-use super::telemetry::statustext;
 use super::transport::{Client, Transport};
 
 /// Largest mission accepted (MISSION_COUNT above → NO_SPACE).
@@ -226,9 +225,10 @@ impl MissionProtocol {
                     &from,
                     &ack(&from, MavMissionResult::MAV_MISSION_DENIED, m.mission_type),
                 );
-                net.send_to(
+                net.send_text_to(
                     &from,
-                    &statustext(4, "mission upload already in progress from another client"),
+                    4,
+                    "mission upload already in progress from another client",
                 );
                 return;
             }
@@ -245,12 +245,10 @@ impl MissionProtocol {
                     m.mission_type,
                 ),
             );
-            net.send_to(
+            net.send_text_to(
                 &from,
-                &statustext(
-                    4,
-                    &format!("mission too long: {} > {MAX_ITEMS} items", m.count),
-                ),
+                4,
+                &format!("mission too long: {} > {MAX_ITEMS} items", m.count),
             );
             return;
         }
@@ -316,10 +314,7 @@ impl MissionProtocol {
                         w.mission_type,
                     ),
                 );
-                net.send_to(
-                    &c,
-                    &statustext(4, "mission upload failed: items out of sequence"),
-                );
+                net.send_text_to(&c, 4, "mission upload failed: items out of sequence");
             } else {
                 u.last_request_us = now_us;
                 net.send_to(&from, &request(&from, expected));
@@ -337,7 +332,7 @@ impl MissionProtocol {
                 self.upload = None;
                 self.done = Some((from, w.seq, mission_result(&e)));
                 net.send_to(&from, &ack(&from, mission_result(&e), w.mission_type));
-                net.send_to(&from, &statustext(4, &format!("mission rejected: {e}")));
+                net.send_text_to(&from, 4, &format!("mission rejected: {e}"));
             }
             Ok(it) => {
                 u.items.push(it);
@@ -354,7 +349,7 @@ impl MissionProtocol {
                     Ok(()) => MavMissionResult::MAV_MISSION_ACCEPTED,
                     Err((seq, e)) => {
                         let text = format!("mission rejected at item {seq}: {e}");
-                        net.send_to(&from, &statustext(4, &text));
+                        net.send_text_to(&from, 4, &text);
                         mission_result(&e)
                     }
                 };
@@ -384,12 +379,10 @@ impl MissionProtocol {
                     MavMissionType::MAV_MISSION_TYPE_MISSION,
                 ),
             );
-            net.send_to(
+            net.send_text_to(
                 &c,
-                &statustext(
-                    4,
-                    &format!("mission upload timed out waiting for item {seq}"),
-                ),
+                4,
+                &format!("mission upload timed out waiting for item {seq}"),
             );
             return;
         }
@@ -545,12 +538,10 @@ pub fn on_unparsed_item(
         &from,
         &ack(&from, result, MavMissionType::MAV_MISSION_TYPE_MISSION),
     );
-    net.send_to(
+    net.send_text_to(
         &from,
-        &statustext(
-            4,
-            &format!("mission rejected: command {cmd} or its frame unknown"),
-        ),
+        4,
+        &format!("mission rejected: command {cmd} or its frame unknown"),
     );
 }
 

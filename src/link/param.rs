@@ -6,7 +6,6 @@ use crate::autopilot::api::VehicleApi;
 use crate::autopilot::params::{ParamDef, ParamKind, ParamStore};
 use mavlink::dialects::common::*;
 
-use super::telemetry::statustext;
 use super::transport::{Client, Transport};
 
 /// PARAM_VALUEs sent per poll while a list is being streamed (at a 250 Hz control loop
@@ -98,7 +97,7 @@ impl ParamProtocol {
     ) {
         let name = name_of(&m.param_id);
         let Some(index) = v.params().index_of(name) else {
-            net.send_to(&from, &statustext(4, &format!("unknown parameter {name}")));
+            net.send_text_to(&from, 4, &format!("unknown parameter {name}"));
             return;
         };
         let value = decode_value(m.param_value, m.param_type);
@@ -108,7 +107,7 @@ impl ParamProtocol {
             net.broadcast(&msg);
         }
         if let Err(e) = result {
-            net.send_to(&from, &statustext(4, &format!("param rejected: {e}")));
+            net.send_text_to(&from, 4, &format!("param rejected: {e}"));
         }
     }
 

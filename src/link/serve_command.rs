@@ -104,7 +104,7 @@ impl VehicleLink {
             .store(from.sysid, from.compid, c, result, self.rx_at);
         self.ack(&from, cmd, result);
         if let Some(t) = text {
-            self.net.send_to(&from, &telemetry::statustext(4, &t));
+            self.net.send_text_to(&from, 4, &t);
         }
         if let Some(m) = then {
             self.net.send_to(&from, &m);

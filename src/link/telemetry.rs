@@ -402,12 +402,19 @@ pub fn encode_stream(
     })
 }
 
-/// STATUSTEXT (text cut to 50 bytes at a character boundary).
-pub fn statustext(severity: u8, text: &str) -> MavMessage {
-    let mut end = text.len().min(50);
-    while !text.is_char_boundary(end) {
-        end -= 1;
-    }
+/// Bytes of text in one STATUSTEXT.
+pub const STATUSTEXT_LEN: usize = 50;
+/// Most chunks one text is sent in (longer texts are cut, at a character boundary).
+pub const STATUSTEXT_MAX_CHUNKS: usize = 20;
+
+/// STATUSTEXT for `text`, chunked as MAVLink 2 defines it: a text of up to 50 bytes is one
+/// message with `id` 0; a longer one is sent as 50-byte chunks that share the non-zero
+/// `id` (the caller's, unique per sender) with `chunk_seq` 0, 1, …, the last chunk shorter
+/// than 50 bytes (an empty one follows when the text is a multiple of 50 bytes), so that
+/// receivers (MAVProxy, QGroundControl) know where it ends. Chunks split bytes, not
+/// characters: every chunk but the last is exactly 50 bytes, as the protocol requires.
+/// Texts longer than [`STATUSTEXT_MAX_CHUNKS`] chunks are cut at a character boundary.
+pub fn statustext_chunks(severity: u8, text: &str, id: u16) -> Vec<MavMessage> {
     let severity = match severity {
         0 => MavSeverity::MAV_SEVERITY_EMERGENCY,
         1 => MavSeverity::MAV_SEVERITY_ALERT,
@@ -418,12 +425,34 @@ pub fn statustext(severity: u8, text: &str) -> MavMessage {
         6 => MavSeverity::MAV_SEVERITY_INFO,
         _ => MavSeverity::MAV_SEVERITY_DEBUG,
     };
-    MavMessage::STATUSTEXT(STATUSTEXT_DATA {
-        severity,
-        text: text[..end].into(),
-        id: 0,
-        chunk_seq: 0,
-    })
+    let msg = |bytes: &[u8], id: u16, chunk_seq: u8| {
+        let mut data = [0u8; STATUSTEXT_LEN];
+        data[..bytes.len()].copy_from_slice(bytes);
+        MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+            severity,
+            text: data.into(),
+            id,
+            chunk_seq,
+        })
+    };
+    let mut end = text.len().min(STATUSTEXT_LEN * STATUSTEXT_MAX_CHUNKS - 1);
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let bytes = &text.as_bytes()[..end];
+    if bytes.len() <= STATUSTEXT_LEN {
+        return vec![msg(bytes, 0, 0)];
+    }
+    let id = id.max(1);
+    let mut out: Vec<MavMessage> = bytes
+        .chunks(STATUSTEXT_LEN)
+        .enumerate()
+        .map(|(k, c)| msg(c, id, k as u8))
+        .collect();
+    if bytes.len() % STATUSTEXT_LEN == 0 {
+        out.push(msg(&[], id, out.len() as u8));
+    }
+    out
 }
 
 /// AUTOPILOT_VERSION: fixed version, capabilities as PX4 advertises the ones we serve,
@@ -469,16 +498,57 @@ mod tests {
         assert_eq!(heading_cdeg(2.0 * std::f64::consts::PI - 1e-9), 0);
     }
 
-    #[test]
-    fn statustext_is_cut_at_50_bytes_on_a_char_boundary() {
-        let long = "é".repeat(40); // 80 bytes
-        let MavMessage::STATUSTEXT(t) = statustext(4, &long) else {
-            panic!()
+    fn chunk(m: &MavMessage) -> (u16, u8, Vec<u8>, MavSeverity) {
+        let MavMessage::STATUSTEXT(t) = m else {
+            panic!("{m:?}")
         };
-        let s = t.text.to_str().unwrap();
-        assert_eq!(s.len(), 50);
-        assert_eq!(s.chars().count(), 25);
-        assert_eq!(t.severity, MavSeverity::MAV_SEVERITY_WARNING);
+        let data: &[u8] = &t.text[..];
+        let n = data.iter().position(|b| *b == 0).unwrap_or(data.len());
+        (t.id, t.chunk_seq, data[..n].to_vec(), t.severity)
+    }
+
+    #[test]
+    fn a_short_statustext_is_one_message_with_id_0() {
+        let m = statustext_chunks(4, &"x".repeat(50), 7);
+        assert_eq!(m.len(), 1);
+        let (id, seq, text, sev) = chunk(&m[0]);
+        assert_eq!((id, seq, text.len()), (0, 0, 50));
+        assert_eq!(sev, MavSeverity::MAV_SEVERITY_WARNING);
+    }
+
+    #[test]
+    fn a_long_statustext_is_chunked_and_reassembles() {
+        let long: String = (0..137)
+            .map(|i| char::from(b'a' + (i % 26) as u8))
+            .collect();
+        let m = statustext_chunks(6, &long, 9);
+        let parts: Vec<_> = m.iter().map(chunk).collect();
+        assert_eq!(parts.len(), 3);
+        for (k, (id, seq, text, _)) in parts.iter().enumerate() {
+            assert_eq!((*id, usize::from(*seq)), (9, k));
+            assert_eq!(text.len(), if k < 2 { 50 } else { 37 });
+        }
+        let joined: Vec<u8> = parts.iter().flat_map(|p| p.2.clone()).collect();
+        assert_eq!(String::from_utf8(joined).unwrap(), long);
+        // A multiple of 50 bytes ends with an empty chunk; id 0 is never used for chunks.
+        let m = statustext_chunks(6, &"y".repeat(100), 0);
+        let parts: Vec<_> = m.iter().map(chunk).collect();
+        assert_eq!(parts.len(), 3);
+        assert!(parts.iter().all(|p| p.0 == 1));
+        assert_eq!(parts[2].2.len(), 0);
+        // Multi-byte characters are split across chunks byte-exactly.
+        let accents = "é".repeat(40); // 80 bytes
+        let joined: Vec<u8> = statustext_chunks(4, &accents, 3)
+            .iter()
+            .flat_map(|m| chunk(m).2)
+            .collect();
+        assert_eq!(String::from_utf8(joined).unwrap(), accents);
+        // Very long texts are cut at a character boundary below the chunk limit.
+        let huge = "é".repeat(1000);
+        let m = statustext_chunks(4, &huge, 3);
+        assert_eq!(m.len(), STATUSTEXT_MAX_CHUNKS);
+        let joined: Vec<u8> = m.iter().flat_map(|m| chunk(m).2).collect();
+        assert!(String::from_utf8(joined).unwrap().chars().all(|c| c == 'é'));
     }
 
     #[test]

@@ -13,8 +13,8 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::MavMessage;
 
-use super::frame;
 use super::LinkSpec;
+use super::{frame, telemetry};
 
 /// A peer that has not spoken for this long stops receiving telemetry (MAVSDK forgets
 /// us after the same silence). Wall clock: this is about sockets, not the simulation.
@@ -176,6 +176,8 @@ pub struct Transport {
     waker: Waker,
     tasks: Vec<tokio::task::JoinHandle<()>>,
     pub stats: TxStats,
+    /// `id` of the last chunked STATUSTEXT (1.., wrapping past 0).
+    text_id: u16,
 }
 
 impl Drop for Transport {
@@ -238,6 +240,7 @@ impl Transport {
             waker,
             tasks,
             stats: TxStats::default(),
+            text_id: 0,
         })
     }
 
@@ -363,6 +366,28 @@ impl Transport {
     }
 
     /// Send `msg` to every peer of every channel.
+    /// STATUSTEXT `text` to one client, in MAVLink 2 chunks when longer than 50 bytes
+    /// ([`telemetry::statustext_chunks`]).
+    pub fn send_text_to(&mut self, to: &Client, severity: u8, text: &str) {
+        for m in self.text_chunks(severity, text) {
+            self.send_to(to, &m);
+        }
+    }
+
+    /// STATUSTEXT `text` to every peer of every channel, chunked as [`Self::send_text_to`].
+    pub fn broadcast_text(&mut self, severity: u8, text: &str) {
+        for m in self.text_chunks(severity, text) {
+            self.broadcast(&m);
+        }
+    }
+
+    fn text_chunks(&mut self, severity: u8, text: &str) -> Vec<MavMessage> {
+        if text.len() > telemetry::STATUSTEXT_LEN {
+            self.text_id = self.text_id.wrapping_add(1).max(1);
+        }
+        telemetry::statustext_chunks(severity, text, self.text_id)
+    }
+
     pub fn broadcast(&mut self, msg: &MavMessage) {
         for chan in 0..self.channels.len() {
             self.send_chan(chan, msg);

@@ -152,9 +152,7 @@ impl VehicleLink {
 
     fn on_event(&mut self, e: Event, vehicle: &impl VehicleApi, now_us: u64) {
         match e {
-            Event::Text { severity, text } => {
-                self.net.broadcast(&telemetry::statustext(severity, &text))
-            }
+            Event::Text { severity, text } => self.net.broadcast_text(severity, &text),
             Event::MissionItemReached { seq } => self.net.broadcast(
                 &MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq }),
             ),
