@@ -449,7 +449,7 @@ pub fn statustext_chunks(severity: u8, text: &str, id: u16) -> Vec<MavMessage> {
         .enumerate()
         .map(|(k, c)| msg(c, id, k as u8))
         .collect();
-    if bytes.len() % STATUSTEXT_LEN == 0 {
+    if bytes.len().is_multiple_of(STATUSTEXT_LEN) {
         out.push(msg(&[], id, out.len() as u8));
     }
     out
