@@ -189,6 +189,7 @@ class MavClient:
         self.sysid: Optional[int] = vehicle.sysid if vehicle else None
         self.sim_ms: int = 0
         self.statustexts: list = []  # (sim_ms, severity, text)
+        self.statustext_chunks: list = []  # (id, chunk_seq, text): MAVLink 2 chunking fields
         self.last: dict = {}
         self.heartbeat_count = 0
 
@@ -216,6 +217,7 @@ class MavClient:
         self.last[mtype] = m
         if mtype == "STATUSTEXT":
             self.statustexts.append((self.sim_ms, m.severity, m.text))
+            self.statustext_chunks.append((m.id, m.chunk_seq, m.text))
         elif mtype == "HEARTBEAT" and m.get_srcComponent() == 1:
             self.heartbeat_count += 1
         return m

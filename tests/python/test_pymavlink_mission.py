@@ -168,3 +168,29 @@ def test_failed_upload_keeps_the_previous_mission(mav):
     assert_same_mission(c.download(), good)
     mc = c.recv("MISSION_CURRENT", c.wall(3))
     assert mc.total == len(good), mc
+
+
+@pytest.mark.timeout(60)
+def test_a_long_refusal_reason_arrives_whole_in_statustext_chunks(mav):
+    """A reason over 50 bytes comes as MAVLink 2 chunks (shared id, chunk_seq 0.., every
+    chunk but the last 50 bytes) that join into the whole text, as MAVProxy joins them."""
+    c = mav(speedup=10)
+    home = c.wait_ready()
+    lat0, lon0 = home.latitude / 1e7, home.longitude / 1e7
+    items = [mission_item_int(0, NAV_TAKEOFF, lat0, lon0, 10.0, p4=NAN),
+             mission_item_int(1, mavlink.MAV_CMD_DO_JUMP, p1=99, p2=1, frame=mavlink.MAV_FRAME_MISSION)]
+    n = len(c.statustext_chunks)
+    ack = c.upload(items)
+    assert ack.type == mavlink.MAV_MISSION_INVALID_SEQUENCE, ack
+    want = "mission rejected at item 1: DO_JUMP target 99 is outside the mission (2 items)"
+    timeout = c.wall(3)
+    while True:
+        chunks = [ch for ch in c.statustext_chunks[n:] if ch[0] != 0]
+        if chunks and len(chunks[-1][2]) < 50:
+            break
+        c.recv("STATUSTEXT", timeout, what="the last chunk of the refusal")
+    ids = {ch[0] for ch in chunks}
+    assert len(ids) == 1, chunks
+    assert [ch[1] for ch in chunks] == list(range(len(chunks))), chunks
+    assert all(len(ch[2]) == 50 for ch in chunks[:-1]), chunks
+    assert "".join(ch[2] for ch in chunks) == want, chunks
