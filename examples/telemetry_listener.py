@@ -44,6 +44,7 @@ def listen(args):
     start_ms = None
     next_line_ms = None
     last = {}
+    chunks = {}  # STATUSTEXT id -> texts of its chunks so far
     while True:
         if time.monotonic() > deadline:
             say("FAILED: timed out after %.0f wall seconds" % args.timeout)
@@ -62,7 +63,15 @@ def listen(args):
             start_ms = next_line_ms = sim_ms
         counts[t] += 1
         if t == "STATUSTEXT":
-            say("statustext [%d]: %s" % (msg.severity, msg.text))
+            # A text over 50 bytes comes in MAVLink 2 chunks sharing a non-zero id; the
+            # chunk shorter than 50 bytes is the last one.
+            cid = getattr(msg, "id", 0)
+            if cid == 0:
+                say("statustext [%d]: %s" % (msg.severity, msg.text))
+            else:
+                chunks.setdefault(cid, []).append(msg.text)
+                if len(msg.text) < 50:
+                    say("statustext [%d]: %s" % (msg.severity, "".join(chunks.pop(cid))))
         if sim_ms >= next_line_ms:
             next_line_ms += 1000
             say(status_line(sim_ms, last, m))
