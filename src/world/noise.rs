@@ -24,7 +24,6 @@ const V: f64 = 9.912_563_035_262_17e-3;
 
 /// The ziggurat tables: `k` acceptance thresholds on |hz|, `w` scale of hz to x, `f` the
 /// density exp(−x²/2) at each layer edge.
-#[derive(Debug)]
 struct Tables {
     k: [u32; LAYERS],
     w: [f64; LAYERS],
@@ -55,6 +54,13 @@ fn build_tables() -> Tables {
         t.w[i] = dn / m1;
     }
     t
+}
+
+impl std::fmt::Debug for Tables {
+    /// The 384 numbers are the same in every generator: not printed.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ZigguratTables")
+    }
 }
 
 fn tables() -> &'static Tables {
