@@ -214,9 +214,8 @@ impl Plant {
         self.wind_ned = self.wind.step(dt);
         // --- at rest ---------------------------------------------------------------------
         // On the gear, still, with every rotor stopped, nothing can move the body: the
-        // ground holds it up and friction holds it against wind drag. Its state stays as
-        // it is (no RK4 step for the ground phase to undo), which also keeps wind drag
-        // from creeping a parked vehicle across the ground.
+        // ground holds it up and friction holds it against wind drag. The step would end
+        // where it started (the ground phase undoes it), so it is skipped.
         if self.contact == GroundContact::OnGround
             && w0 == [0.0; 4]
             && w1 == [0.0; 4]
@@ -248,17 +247,21 @@ impl Plant {
         };
         // --- rigid body -----------------------------------------------------------------
         let v_before = self.body.vel_ned_m_s;
+        let pos_before = self.body.pos_ned_m;
         self.body = rk4_step_at(&self.body_c, &load, &self.body, &r0, dt);
         // --- ground ---------------------------------------------------------------------
         if self.cfg.ground {
-            self.ground_phase();
+            self.ground_phase(&pos_before);
         }
         self.accel_ned = (self.body.vel_ned_m_s - v_before) * inv_dt;
         self.time_s += dt;
     }
 
     /// Flat ground at z = 0: no sinking, no bounce; touchdown above the crash limits is a crash.
-    fn ground_phase(&mut self) {
+    /// `pos_before` [m] is the position at the start of the step: a vehicle already resting
+    /// keeps its place (friction), whatever horizontal force the step applied.
+    fn ground_phase(&mut self, pos_before: &Vec3) {
+        let resting = self.contact == GroundContact::OnGround;
         let b = &mut self.body;
         if b.pos_ned_m.z < 0.0 {
             self.contact = GroundContact::Airborne;
@@ -278,6 +281,10 @@ impl Plant {
         }
         // Resting: the gear holds the vehicle level at z = 0, friction holds it in place.
         let (_, _, yaw) = b.att.euler_angles();
+        if resting {
+            b.pos_ned_m.x = pos_before.x;
+            b.pos_ned_m.y = pos_before.y;
+        }
         b.pos_ned_m.z = 0.0;
         b.vel_ned_m_s = Vec3::zeros();
         b.rate_frd_rad_s = Vec3::zeros();
@@ -400,6 +407,12 @@ mod tests {
         assert_eq!(p.contact(), GroundContact::OnGround);
         assert_eq!(*p.body(), start);
         assert_eq!(p.accel_ned_m_s2(), Vec3::zeros());
+        // Rotors at idle, below lift-off thrust: friction still holds it in place.
+        for _ in 0..2000 {
+            p.step(&[0.1; 4], 1e-3);
+        }
+        assert_eq!(p.contact(), GroundContact::OnGround);
+        assert_eq!(p.body().pos_ned_m, start.pos_ned_m);
         // The rotors spin up and it lifts off as before.
         for _ in 0..3000 {
             p.step(&[0.8; 4], 1e-3);
