@@ -137,7 +137,7 @@ fn a_critical_battery_turns_the_vehicle_home_and_an_emergency_lands_it() {
     assert_eq!(r["landed"], true, "{r}");
     let why = r["failure"].as_str().unwrap();
     assert!(
-        why.contains("Critical battery") && why.contains("ReturnToLaunch"),
+        why.contains("Critical battery") && why.contains("returning to launch"),
         "{why}"
     );
     assert!(why.contains("Emergency battery"), "{why}");

@@ -12,6 +12,7 @@ pub mod commander;
 pub mod control;
 pub mod estimate;
 pub mod estimator;
+pub mod failsafe;
 pub mod mission;
 pub mod navigator;
 pub mod params;

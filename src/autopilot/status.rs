@@ -52,6 +52,8 @@ pub enum SystemState {
     Standby,
     Active,
     Critical,
+    /// Flight termination is active (MAV_STATE_FLIGHT_TERMINATION).
+    FlightTermination,
 }
 
 /// Battery as the autopilot's power monitor sees it.

@@ -21,6 +21,7 @@ use crate::{Quat, Vec3};
 
 /// MAV_SEVERITY values used in STATUSTEXT events.
 pub mod severity {
+    pub const EMERGENCY: u8 = 0;
     pub const CRITICAL: u8 = 2;
     pub const WARNING: u8 = 4;
     pub const NOTICE: u8 = 5;
@@ -61,6 +62,8 @@ pub struct Autopilot {
     mode: FlightMode,
     landed: LandedState,
     crashed: bool,
+    /// Flight termination latched (until the autopilot restarts).
+    terminated: bool,
     now_us: u64,
     armed_at_us: u64,
     touchdown_since_us: Option<u64>,
@@ -139,6 +142,7 @@ impl Autopilot {
             mode: FlightMode::Hold,
             landed: LandedState::OnGround,
             crashed: false,
+            terminated: false,
             now_us: 0,
             armed_at_us: 0,
             touchdown_since_us: None,
@@ -188,74 +192,6 @@ impl Autopilot {
         self.motor_cmd
     }
 
-    /// Battery failsafe (PX4 semantics): warn at BAT_LOW_THR, act per COM_LOW_BAT_ACT at
-    /// BAT_CRIT_THR, land at BAT_EMERGEN_THR; each level is announced once.
-    fn battery_failsafe(&mut self) {
-        use commander::BatteryLevel;
-        if self.battery.cells == 0 {
-            return; // no power monitor reading yet
-        }
-        let level = commander::battery_level(
-            self.battery.remaining,
-            self.cp.bat_low,
-            self.cp.bat_critical,
-            self.cp.bat_emergency,
-        );
-        if level <= self.battery_level {
-            return;
-        }
-        self.battery_level = level;
-        let pct = self.battery.remaining * 100.0;
-        let flying = self.armed && self.landed != LandedState::OnGround;
-        match level {
-            BatteryLevel::Ok => {}
-            BatteryLevel::Low => self.text(
-                severity::WARNING,
-                format!("Low battery: {pct:.0}% remaining"),
-            ),
-            BatteryLevel::Critical => {
-                let act = self.cp.low_bat_action;
-                let mode = match act {
-                    3 if self.home.is_some() => Some(FlightMode::ReturnToLaunch),
-                    2 | 3 => Some(FlightMode::Land),
-                    _ => None,
-                };
-                match mode {
-                    Some(m) if flying && !matches!(self.mode, FlightMode::Land) => {
-                        self.text(
-                            severity::CRITICAL,
-                            format!("Critical battery: {pct:.0}% remaining, {m:?}"),
-                        );
-                        self.force_mode(m);
-                    }
-                    _ => self.text(
-                        severity::CRITICAL,
-                        format!("Critical battery: {pct:.0}% remaining"),
-                    ),
-                }
-            }
-            BatteryLevel::Emergency => {
-                self.text(
-                    severity::CRITICAL,
-                    format!("Emergency battery: {pct:.0}% remaining, landing"),
-                );
-                if flying {
-                    self.force_mode(FlightMode::Land);
-                }
-            }
-        }
-    }
-
-    /// Enter a failsafe mode without the commander's request checks.
-    fn force_mode(&mut self, mode: FlightMode) {
-        if mode == FlightMode::Land {
-            self.nav_set_mode(NavMode::Land { at: None });
-            self.mode = FlightMode::Land;
-        } else {
-            self.enter_mode(mode);
-        }
-    }
-
     /// The plant reports a crash (an impact the airframe does not survive).
     pub fn notify_crash(&mut self, impact_m_s: f64) {
         if !self.crashed {
@@ -274,7 +210,9 @@ impl Autopilot {
         s.time_us = self.now_us;
         s.utc_at_boot_us = self.utc_start_us;
         s.landed = self.landed;
-        s.system = if self.crashed {
+        s.system = if self.terminated {
+            SystemState::FlightTermination
+        } else if self.crashed {
             SystemState::Critical
         } else if self.armed {
             SystemState::Active
@@ -349,6 +287,42 @@ impl Autopilot {
         &self.last_task
     }
 
+    /// Home, once set.
+    pub fn home(&self) -> Option<GeoPoint> {
+        self.home
+    }
+
+    /// Flight termination latched?
+    pub fn terminated(&self) -> bool {
+        self.terminated
+    }
+
+    pub(crate) fn set_terminated(&mut self) {
+        self.terminated = true;
+    }
+
+    /// The power monitor's latest reading.
+    pub(crate) fn battery_report(&self) -> BatteryReport {
+        self.battery
+    }
+
+    pub(crate) fn commander_params(&self) -> CommanderParams {
+        self.cp
+    }
+
+    pub(crate) fn battery_level(&self) -> commander::BatteryLevel {
+        self.battery_level
+    }
+
+    pub(crate) fn set_battery_level(&mut self, level: commander::BatteryLevel) {
+        self.battery_level = level;
+    }
+
+    /// Set the mode without telling the navigator (the caller already has).
+    pub(crate) fn set_mode_unchecked(&mut self, mode: FlightMode) {
+        self.mode = mode;
+    }
+
     /// Home in the local frame [m NED].
     fn home_ned(&self) -> Vec3 {
         self.home_offset_ned_m
@@ -369,7 +343,7 @@ impl Autopilot {
     }
 
     /// Tell the navigator what to do.
-    fn nav_set_mode(&mut self, mode: NavMode) {
+    pub(crate) fn nav_set_mode(&mut self, mode: NavMode) {
         let est = self.nav_estimate();
         self.navigator.set_mode(mode, &est, &self.nav_frame);
         self.next_nav_us = self.now_us;
@@ -389,7 +363,7 @@ impl Autopilot {
         self.nav_task
     }
 
-    fn text(&mut self, severity: u8, text: String) {
+    pub(crate) fn text(&mut self, severity: u8, text: String) {
         tracing::info!(target: "autopilot", "{text}");
         self.events.push(Event::Text { severity, text });
     }
@@ -421,7 +395,7 @@ impl Autopilot {
     }
 
     /// Enter `mode`, telling the navigator what to do.
-    fn enter_mode(&mut self, mode: FlightMode) {
+    pub(crate) fn enter_mode(&mut self, mode: FlightMode) {
         let nav = match mode {
             FlightMode::Mission => Some(NavMode::Mission),
             FlightMode::Hold => Some(NavMode::Loiter),
@@ -455,7 +429,7 @@ impl Autopilot {
 
     /// Pick this tick's flight task from mode, streams and navigator.
     fn choose_task(&mut self) -> FlightTask {
-        if !self.armed || self.crashed {
+        if !self.armed || self.crashed || self.terminated {
             return FlightTask::Idle;
         }
         // Auto-disarm on the ground.

@@ -70,6 +70,7 @@ pub fn heartbeat(s: &VehicleStatus) -> MavMessage {
             SystemState::Standby => MavState::MAV_STATE_STANDBY,
             SystemState::Active => MavState::MAV_STATE_ACTIVE,
             SystemState::Critical => MavState::MAV_STATE_CRITICAL,
+            SystemState::FlightTermination => MavState::MAV_STATE_FLIGHT_TERMINATION,
         },
         mavlink_version: 3,
     })
