@@ -12,6 +12,8 @@ mod airframe_json;
 pub mod battery;
 pub mod environment;
 pub mod ground;
+pub mod ground_effect;
+pub mod inflow;
 pub mod motor;
 pub mod noise;
 pub mod plant;

@@ -9,9 +9,10 @@
 use super::airframe::Airframe;
 use super::battery::{BatteryConst, BatteryState};
 use super::environment::{air_density_kg_m3, Wind};
+use super::ground_effect::CG_HEIGHT_LANDED_M;
 use super::motor::{MotorConst, MotorState};
 use super::rigid_body::{rk4_step_at, rot_matrix, BodyConst, BodyLoad};
-use super::rotor::{rotor_wrench, BladeConst};
+use super::rotor::{rotor_wrench, BladeConst, GroundPlane};
 
 // The plant's interface types, importable from here as well as from `world`.
 pub use super::battery::BatteryStatus;
@@ -69,6 +70,8 @@ pub struct Plant {
     wind_ned: Vec3,
     contact: GroundContact,
     wrench: RotorWrench,
+    /// Induced-inflow ratio λ of each rotor (rotor.rs / inflow.rs), the Newton warm start.
+    inflow: [f64; 4],
     accel_ned: Vec3,
     time_s: f64,
 }
@@ -124,6 +127,7 @@ impl Plant {
                 GroundContact::Airborne
             },
             wrench: RotorWrench::default(),
+            inflow: [blade.map_or(0.0, |b| b.lambda_h); 4],
             accel_ned: Vec3::zeros(),
             time_s: 0.0,
         }
@@ -231,9 +235,21 @@ impl Plant {
         // One rotation matrix for the rotors' inflow and the first RK4 stage.
         let r0 = rot_matrix(self.body.att.quaternion());
         let v_air = r0.tr_mul(&(self.body.vel_ned_m_s - self.wind_ned));
+        // Ground effect (ground_effect.rs) within reach of the ground only.
+        let cg_height_m = CG_HEIGHT_LANDED_M - self.body.pos_ned_m.z;
+        let radius_m = 0.5 * self.airframe.propeller.diameter_m;
+        let ground = (self.cfg.ground
+            && cg_height_m < 8.0 * radius_m + self.airframe.arm_length_m + 0.1)
+            .then(|| GroundPlane {
+                cg_height_m,
+                down_frd: Vec3::new(r0[(2, 0)], r0[(2, 1)], r0[(2, 2)]),
+                rotor_radius_m: radius_m,
+            });
         self.wrench = rotor_wrench(
             &self.airframe.rotors,
             self.blade.as_ref(),
+            &mut self.inflow,
+            ground.as_ref(),
             &w_mid,
             &w_dot,
             &v_air,
