@@ -29,11 +29,11 @@ const fn f(
 /// Every controller parameter, in MAVLink index order.
 #[rustfmt::skip]
 pub const PARAMS: &[ParamDef] = &[
-    f("MC_ROLLRATE_P", 22.0, 0.0, 200.0, "1/s", "Roll rate P gain: angular acceleration per rate error"),
+    f("MC_ROLLRATE_P", 24.0, 0.0, 200.0, "1/s", "Roll rate P gain: angular acceleration per rate error"),
     f("MC_ROLLRATE_I", 20.0, 0.0, 500.0, "1/s^2", "Roll rate I gain"),
     f("MC_ROLLRATE_D", 0.25, 0.0, 5.0, "s", "Roll rate D gain on the measured rate"),
     f("MC_ROLLRATE_FF", 0.0, 0.0, 50.0, "1/s", "Roll rate feed-forward"),
-    f("MC_PITCHRATE_P", 22.0, 0.0, 200.0, "1/s", "Pitch rate P gain: angular acceleration per rate error"),
+    f("MC_PITCHRATE_P", 24.0, 0.0, 200.0, "1/s", "Pitch rate P gain: angular acceleration per rate error"),
     f("MC_PITCHRATE_I", 20.0, 0.0, 500.0, "1/s^2", "Pitch rate I gain"),
     f("MC_PITCHRATE_D", 0.25, 0.0, 5.0, "s", "Pitch rate D gain on the measured rate"),
     f("MC_PITCHRATE_FF", 0.0, 0.0, 50.0, "1/s", "Pitch rate feed-forward"),
