@@ -197,3 +197,46 @@ fn ground_effect_adds_thrust_below_about_a_diameter_in_a_hover_at_fixed_rotor_sp
     println!("released at 0.05 m: after 5 s at {z:.3} m");
     assert!(z > 0.1);
 }
+
+#[test]
+fn axial_descent_follows_the_helicopter_branch_smoothly() {
+    // Outside momentum theory's validity (vortex-ring state from ~2.6 m/s descent): the
+    // model is documented to continue the helicopter branch — thrust rising steadily and
+    // smoothly with descent speed, finite, no jumps (docs/model.md §3).
+    let (a, b) = model();
+    let w = a.hover_rotor_speed_rad_s();
+    let t0 = model_thrust(&a, &b, w, Vec3::zeros());
+    let mut last = t0;
+    for k in 1..=60 {
+        let v = 0.25 * k as f64;
+        let t = model_thrust(&a, &b, w, Vec3::new(0.0, 0.0, v));
+        assert!(
+            t.is_finite() && t > last && t - last < 0.02 * t0,
+            "{v} m/s: {t}"
+        );
+        if k % 12 == 0 {
+            println!("descent {v} m/s: thrust {:+.1} %", 100.0 * (t / t0 - 1.0));
+        }
+        last = t;
+    }
+    // ground effect of the landed x650 (rotor plane 0.20 m up), for docs/model.md
+    let g = quadsitl::world::rotor::GroundPlane {
+        cg_height_m: quadsitl::world::ground_effect::CG_HEIGHT_LANDED_M,
+        down_frd: Vec3::z(),
+        rotor_radius_m: b.radius_m,
+    };
+    let landed = -settled_wrench(
+        &a.rotors,
+        Some(&b),
+        Some(&g),
+        &[w; 4],
+        &Vec3::zeros(),
+        &Vec3::zeros(),
+    )
+    .force_frd_n
+    .z;
+    println!(
+        "landed: ground effect {:+.2} %",
+        100.0 * (landed / t0 - 1.0)
+    );
+}
