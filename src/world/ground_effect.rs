@@ -40,8 +40,8 @@ const FAR: f64 = 1.0 / (16.0 * MAX_HEIGHT_OVER_R * MAX_HEIGHT_OVER_R);
 /// `MAX_HEIGHT_OVER_R · R`.
 #[inline]
 pub fn thrust_gain(radius_m: f64, height_m: f64, edgewise2: f64) -> f64 {
-    if !(height_m < MAX_HEIGHT_OVER_R * radius_m) {
-        return 1.0; // also NaN
+    if height_m.is_nan() || height_m >= MAX_HEIGHT_OVER_R * radius_m {
+        return 1.0;
     }
     let z = height_m.max(MIN_HEIGHT_OVER_R * radius_m);
     let q = radius_m / (4.0 * z);

@@ -22,7 +22,8 @@
 //! `λ_h` bit for bit: hover thrust stays exactly `k ω²`.
 //!
 //! The physics step is 0.1-10 ms, over which `λ` moves very little, so one Newton step
-//! from the previous step's root (the warm start) keeps the residual at round-off
+//! from the previous step's root (the warm start) keeps the residual below 3e-8 of λ_h
+//! even in a 10 m/s² edgewise, 3 m/s² climbing manoeuvre at 1 kHz, below 1e-4 at 100 Hz
 //! (quadratic convergence; measured in the tests below). The solve is algebraic
 //! (quasi-steady inflow, no dynamic-inflow state), so there is no stability limit on the
 //! physics rate: at 100 Hz the warm start is simply one step older.
@@ -117,28 +118,25 @@ mod tests {
     }
 
     #[test]
-    fn one_warm_started_step_a_millisecond_keeps_the_residual_at_round_off() {
+    fn one_warm_started_newton_step_a_physics_step_tracks_the_root() {
         // Accelerate edgewise at 10 m/s² and climb at 3 m/s² for 2 s (harder than any
         // manoeuvre of the x650), one Newton step per 1 ms step, warm-started.
         let (b, omega_r) = blade();
-        let mut l = b.lambda_h;
-        let mut worst: f64 = 0.0;
-        for k in 1..=2000 {
-            let t = k as f64 * 1e-3;
-            let (lc, mu2) = (3.0 * t / omega_r, (10.0 * t / omega_r).powi(2));
-            l = newton_step(&b, l, lc, mu2);
-            worst = worst.max(residual(&b, l, lc, mu2).abs() / b.lambda_h);
-        }
-        assert!(worst < 1e-7, "worst relative residual {worst:e}");
+        let worst_over_2_s = |dt: f64| {
+            let mut l = b.lambda_h;
+            let mut worst: f64 = 0.0;
+            for k in 1..=(2.0 / dt).round() as usize {
+                let t = k as f64 * dt;
+                let (lc, mu2) = (3.0 * t / omega_r, (10.0 * t / omega_r).powi(2));
+                l = newton_step(&b, l, lc, mu2);
+                worst = worst.max(residual(&b, l, lc, mu2).abs() / b.lambda_h);
+            }
+            worst
+        };
+        let worst = worst_over_2_s(1e-3);
+        assert!(worst < 1e-7, "1 kHz: worst relative residual {worst:e}");
         // the same at 100 Hz (the slowest --physics-hz): still well below 1e-4
-        let mut l = b.lambda_h;
-        let mut worst: f64 = 0.0;
-        for k in 1..=200 {
-            let t = k as f64 * 1e-2;
-            let (lc, mu2) = (3.0 * t / omega_r, (10.0 * t / omega_r).powi(2));
-            l = newton_step(&b, l, lc, mu2);
-            worst = worst.max(residual(&b, l, lc, mu2).abs() / b.lambda_h);
-        }
+        let worst = worst_over_2_s(1e-2);
         assert!(worst < 1e-4, "100 Hz: worst relative residual {worst:e}");
     }
 
