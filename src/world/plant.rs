@@ -9,7 +9,7 @@
 use super::airframe::Airframe;
 use super::battery::{BatteryConst, BatteryState};
 use super::environment::{air_density_kg_m3, Wind};
-use super::ground_effect::CG_HEIGHT_LANDED_M;
+use super::ground_effect::{CG_HEIGHT_LANDED_M, MAX_HEIGHT_OVER_R};
 use super::motor::{MotorConst, MotorState};
 use super::rigid_body::{rk4_step_at, rot_matrix, BodyConst, BodyLoad};
 use super::rotor::{rotor_wrench, BladeConst, GroundPlane};
@@ -239,7 +239,7 @@ impl Plant {
         let cg_height_m = CG_HEIGHT_LANDED_M - self.body.pos_ned_m.z;
         let radius_m = 0.5 * self.airframe.propeller.diameter_m;
         let ground = (self.cfg.ground
-            && cg_height_m < 8.0 * radius_m + self.airframe.arm_length_m + 0.1)
+            && cg_height_m < MAX_HEIGHT_OVER_R * radius_m + self.airframe.arm_length_m + 0.1)
             .then(|| GroundPlane {
                 cg_height_m,
                 down_frd: Vec3::new(r0[(2, 0)], r0[(2, 1)], r0[(2, 2)]),
