@@ -3,7 +3,9 @@
 //! "Not set" is `None`, never NaN: the link turns MAVLink's NaN params into `None` and
 //! refuses non-finite values where a number is required before they get here.
 
+use crate::autopilot::calibration::CalibrationRequest;
 use crate::autopilot::mission::MissionItem;
+use crate::autopilot::power::PowerAction;
 use crate::autopilot::status::FlightMode;
 use crate::{Quat, Vec3};
 
@@ -64,6 +66,10 @@ pub enum Command {
     Hold,
     /// Make mission item `seq` the current one.
     SetMissionCurrent(u16),
+    /// MAV_CMD_PREFLIGHT_CALIBRATION: start or cancel a sensor calibration.
+    Calibrate(CalibrationRequest),
+    /// MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN param 1 for the autopilot.
+    RebootShutdown(PowerAction),
 }
 
 /// The answer to one [`Command`] (maps onto MAV_RESULT).

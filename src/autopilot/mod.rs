@@ -7,6 +7,7 @@
 //! snapshots and [`status::Event`]s.
 
 pub mod api;
+pub mod calibration;
 pub mod command;
 pub mod commander;
 pub mod control;
@@ -15,6 +16,7 @@ pub mod estimator;
 pub mod mission;
 pub mod navigator;
 pub mod params;
+pub mod power;
 pub mod status;
 pub mod vehicle;
 

@@ -3,6 +3,7 @@
 //! the link and `update(sensors, dt) -> motor commands` for the simulation runner.
 
 use crate::autopilot::api::VehicleApi;
+use crate::autopilot::calibration::{CalOutput, Calibration, SensorCorrection};
 use crate::autopilot::command::{Command, CommandResult, GeoPoint, Setpoint};
 use crate::autopilot::commander::{self, CommanderParams, CommanderState};
 use crate::autopilot::control::{Controller, FlightTask, StickMode};
@@ -10,6 +11,7 @@ use crate::autopilot::estimator::Estimator;
 use crate::autopilot::mission::{self, ItemError, MissionItem};
 use crate::autopilot::navigator::{NavMode, Navigator};
 use crate::autopilot::params::{ParamError, ParamStore};
+use crate::autopilot::power::{self, SystemRequest};
 use crate::autopilot::status::{
     BatteryReport, Event, FlightMode, LandedState, MissionState, SystemState, VehicleStatus,
 };
@@ -81,6 +83,13 @@ pub struct Autopilot {
     battery_level: commander::BatteryLevel,
     /// The commander's parameters (re-read when the store changes).
     cp: CommanderParams,
+    /// Sensor calibration worker and the offsets applied to raw samples.
+    calibration: Calibration,
+    correction: SensorCorrection,
+    /// Reboot/shutdown asked of the simulation (drained by `take_request`).
+    request: Option<SystemRequest>,
+    /// True when this vehicle is alone in its process (shutdown may end it).
+    sole_vehicle: bool,
 }
 
 impl Autopilot {
@@ -88,6 +97,7 @@ impl Autopilot {
     pub fn new(airframe: &Airframe, origin: GeoPoint) -> Self {
         let params = ParamStore::default();
         let cp = CommanderParams::from_store(&params);
+        let correction = SensorCorrection::from_store(&params);
         let controller = Controller::new(airframe, &params);
         let mut navigator = Navigator::new(&params);
         navigator.set_external_land_detector(true);
@@ -154,6 +164,10 @@ impl Autopilot {
             next_nav_us: 0,
             battery_level: commander::BatteryLevel::Ok,
             cp,
+            calibration: Calibration::default(),
+            correction,
+            request: None,
+            sole_vehicle: false,
         }
     }
 
@@ -168,9 +182,16 @@ impl Autopilot {
     ) -> [f64; 4] {
         self.now_us = now_us;
         self.battery = battery;
-        self.estimator.update(sample);
+        if self.calibration.active() {
+            self.calibrate(sample, now_us);
+        }
+        match self.correction.apply(sample) {
+            Some(corrected) => self.estimator.update(&corrected),
+            None => self.estimator.update(sample),
+        };
         if self.params.generation() != self.params_generation {
             self.params_generation = self.params.generation();
+            self.correction = SensorCorrection::from_store(&self.params);
             self.controller.apply_params(&self.params);
             self.navigator.apply_params(&self.params);
             self.cp = CommanderParams::from_store(&self.params);
@@ -186,6 +207,35 @@ impl Autopilot {
             .update(&self.last_task, self.estimator.estimate(), now_us, dt_s);
         self.motor_cmd = if self.armed { out.motor_cmd } else { [0.0; 4] };
         self.motor_cmd
+    }
+
+    /// Feed the running calibration the raw sample; publish its texts, store its results.
+    fn calibrate(&mut self, raw: &SensorSample, now_us: u64) {
+        let mut out = CalOutput::default();
+        let att = self.estimator.estimate().att;
+        self.calibration.update(raw, &att, now_us, &mut out);
+        self.apply_calibration(out);
+    }
+
+    fn apply_calibration(&mut self, out: CalOutput) {
+        for (name, value) in out.params {
+            if let Err(e) = self.params.set(name, value) {
+                self.text(severity::CRITICAL, format!("[cal] {e}"));
+            }
+        }
+        for (sev, text) in out.texts {
+            self.text(sev, text);
+        }
+    }
+
+    /// The reboot or shutdown the autopilot has accepted, for its owner to carry out.
+    pub fn take_request(&mut self) -> Option<SystemRequest> {
+        self.request.take()
+    }
+
+    /// Whether this vehicle is alone in its process (then shutdown ends the process).
+    pub fn set_sole_vehicle(&mut self, sole: bool) {
+        self.sole_vehicle = sole;
     }
 
     /// Battery failsafe (PX4 semantics): warn at BAT_LOW_THR, act per COM_LOW_BAT_ACT at
@@ -729,6 +779,26 @@ impl VehicleApi for Autopilot {
                         self.mission.len()
                     ))
                 }
+            }
+            Command::Calibrate(req) => {
+                let mut out = CalOutput::default();
+                let r = self
+                    .calibration
+                    .start(req, self.armed, &self.params, self.now_us, &mut out);
+                self.apply_calibration(out);
+                r
+            }
+            Command::RebootShutdown(action) => {
+                let (r, req) = power::decide(action, self.armed, self.sole_vehicle);
+                if let Some(q) = req {
+                    let what = match q {
+                        SystemRequest::Reboot => "Rebooting autopilot",
+                        SystemRequest::Shutdown => "Shutting down",
+                    };
+                    self.text(severity::CRITICAL, what.into());
+                    self.request = Some(q);
+                }
+                r
             }
         };
         self.sync_status();

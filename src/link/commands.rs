@@ -3,7 +3,9 @@
 
 use std::time::{Duration, Instant};
 
+use crate::autopilot::calibration::CalibrationRequest;
 use crate::autopilot::command::{Command, CommandResult, GeoPoint};
+use crate::autopilot::power::PowerAction;
 use crate::autopilot::status::VehicleStatus;
 use mavlink::dialects::common::MavResult;
 
@@ -21,6 +23,8 @@ pub mod id {
     pub const DO_REPOSITION: u16 = 192;
     pub const DO_PAUSE_CONTINUE: u16 = 193;
     pub const DO_SET_MISSION_CURRENT: u16 = 224;
+    pub const PREFLIGHT_CALIBRATION: u16 = 241;
+    pub const PREFLIGHT_REBOOT_SHUTDOWN: u16 = 246;
     pub const MISSION_START: u16 = 300;
     pub const COMPONENT_ARM_DISARM: u16 = 400;
     pub const GET_HOME_POSITION: u16 = 410;
@@ -281,9 +285,49 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
         REQUEST_AUTOPILOT_CAPABILITIES => return Ok(Action::AutopilotVersion),
         GET_HOME_POSITION => return Ok(Action::HomePosition),
         INJECT_FAILURE => return Ok(Action::InjectFailure),
+        PREFLIGHT_CALIBRATION => Command::Calibrate(calibration(p)?),
+        PREFLIGHT_REBOOT_SHUTDOWN => {
+            let v = required(p[0], "reboot/shutdown param1")?;
+            Command::RebootShutdown(match v {
+                0.0 => PowerAction::Nothing,
+                1.0 => PowerAction::Reboot,
+                2.0 => PowerAction::Shutdown,
+                3.0 => PowerAction::Bootloader,
+                v if (0.0..=255.0).contains(&v) && v.fract() == 0.0 => PowerAction::Other(v as u8),
+                _ => return Err(denied("reboot/shutdown param1 must be 0..3".into())),
+            })
+        }
         _ => return Err((MavResult::MAV_RESULT_UNSUPPORTED, None)),
     };
     Ok(Action::Vehicle(cmd))
+}
+
+/// MAV_CMD_PREFLIGHT_CALIBRATION params (PX4): p1 = 1 gyro, p2 = 1 mag, p5 = 1 accel /
+/// 2 level horizon; all zero = cancel. Baro (p3), RC (p4), p5 = 4 (quick accel),
+/// airspeed / ESC (p6, p7) are not simulated: UNSUPPORTED with a reason.
+fn calibration(p: &[f32; 7]) -> Result<CalibrationRequest, Refusal> {
+    let mut v = [0.0f64; 7];
+    for (i, x) in p.iter().enumerate() {
+        v[i] = required(*x, "calibration param")?;
+    }
+    let unsupported = |what: &str| {
+        Err((
+            MavResult::MAV_RESULT_UNSUPPORTED,
+            Some(format!("[cal] {what} calibration not supported")),
+        ))
+    };
+    match v {
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0] => Ok(CalibrationRequest::Cancel),
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0] => Ok(CalibrationRequest::Gyro),
+        [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0] => Ok(CalibrationRequest::Mag),
+        [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0] => Ok(CalibrationRequest::Accel),
+        [0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0] => Ok(CalibrationRequest::Level),
+        [_, _, x, _, _, _, _] if x != 0.0 => unsupported("baro"),
+        [_, _, _, x, _, _, _] if x != 0.0 => unsupported("RC"),
+        [_, _, _, _, _, x, _] if x != 0.0 => unsupported("airspeed"),
+        [_, _, _, _, _, _, x] if x != 0.0 => unsupported("ESC"),
+        _ => Err(denied("[cal] one calibration at a time: gyro (p1), mag (p2), accel / level (p5)".into())),
+    }
 }
 
 /// A mission sequence number param: NaN = unset, else an integer 0..65535.

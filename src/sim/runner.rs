@@ -71,6 +71,7 @@ pub fn build_vehicles(cfg: &SimConfig) -> Vec<SimVehicle> {
                 sysid_of(cfg.sysid, i),
             );
             v.autopilot.set_utc_start_us(cfg.utc_start_us);
+            v.set_sole_vehicle(cfg.vehicles == 1);
             v
         })
         .collect()
@@ -239,6 +240,11 @@ fn step_loop(
             v.step(now, dt);
         }
         busy += t0.elapsed();
+        if vehicles.iter().any(|v| v.shutdown_requested) {
+            // MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN param1 = 2 (single vehicle): end the run
+            // as PX4 SITL does ("Exiting NOW.", exit status 0).
+            shutdown.store(true, Ordering::SeqCst);
+        }
         let span = window.elapsed();
         if span >= Duration::from_millis(250) {
             let load = (busy.as_secs_f64() / span.as_secs_f64()).clamp(0.0, 1.0);

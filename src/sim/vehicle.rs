@@ -2,7 +2,9 @@
 //! joined the way a SITL joins them — motor commands down, sensor samples up, once per
 //! physics step — and optionally its MAVLink link.
 
+use crate::autopilot::api::VehicleApi;
 use crate::autopilot::command::GeoPoint;
+use crate::autopilot::power::SystemRequest;
 use crate::autopilot::status::BatteryReport;
 use crate::autopilot::vehicle::Autopilot;
 use crate::link::VehicleLink;
@@ -28,6 +30,13 @@ pub struct SimVehicle {
     /// Share (0..1) of its simulation thread's wall time spent stepping, set by the runner
     /// every 0.25 s of wall time; reported as SYS_STATUS load.
     pub load: f64,
+    /// What a reboot rebuilds the autopilot from: the airframe and the boot origin.
+    airframe: Airframe,
+    origin: GeoPoint,
+    sole_vehicle: bool,
+    /// Set when the autopilot accepted MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN param1 = 2; the
+    /// runner then ends the process.
+    pub shutdown_requested: bool,
 }
 
 impl SimVehicle {
@@ -43,6 +52,41 @@ impl SimVehicle {
             next_status_us: 0,
             accel_frd_m_s2: Vec3::zeros(),
             load: 0.0,
+            airframe: airframe.clone(),
+            origin: home,
+            sole_vehicle: false,
+            shutdown_requested: false,
+        }
+    }
+
+    /// Tell the autopilot whether it is alone in the process (shutdown ends the process
+    /// only then); kept across reboots.
+    pub fn set_sole_vehicle(&mut self, sole: bool) {
+        self.sole_vehicle = sole;
+        self.autopilot.set_sole_vehicle(sole);
+    }
+
+    /// Carry out a reboot or shutdown the autopilot accepted. A reboot replaces the
+    /// autopilot with a fresh one (defaults, no mission, estimator restarting from the
+    /// sensors) while the plant, the sensors and the link carry on: the vehicle stays
+    /// where it is and ground stations keep their connection.
+    fn serve_request(&mut self) {
+        match self.autopilot.take_request() {
+            None => {}
+            Some(SystemRequest::Reboot) => {
+                let utc = self.autopilot.status().utc_at_boot_us;
+                let mut fresh = Autopilot::new(&self.airframe, self.origin);
+                if let Some(u) = utc {
+                    fresh.set_utc_start_us(u);
+                }
+                fresh.set_sole_vehicle(self.sole_vehicle);
+                self.autopilot = fresh;
+                tracing::info!(sysid = self.sysid, "autopilot rebooted");
+            }
+            Some(SystemRequest::Shutdown) => {
+                tracing::info!(sysid = self.sysid, "shutdown requested over MAVLink");
+                self.shutdown_requested = true;
+            }
         }
     }
 
@@ -61,6 +105,7 @@ impl SimVehicle {
             } else if link.has_pending() {
                 link.poll(now_us, &mut self.autopilot);
             }
+            self.serve_request();
         }
         let sample = self.sensors.sample(&self.plant, now_us);
         self.accel_frd_m_s2 = sample.accel_frd_m_s2;
@@ -91,6 +136,7 @@ impl SimVehicle {
             return false;
         }
         link.poll(now_us, &mut self.autopilot);
+        self.serve_request();
         true
     }
 
