@@ -218,6 +218,16 @@ impl VehicleLink {
                 let sp = setpoint::attitude(&m);
                 self.offer_setpoint(from, sp, now_us, v);
             }
+            MavMessage::LOG_REQUEST_LIST(m) => {
+                self.log_transfer
+                    .on_request_list(&from, &m, &mut self.net)
+            }
+            MavMessage::LOG_REQUEST_DATA(m) => {
+                self.log_transfer
+                    .on_request_data(&from, &m, &mut self.net)
+            }
+            MavMessage::LOG_REQUEST_END(_) => self.log_transfer.on_request_end(),
+            MavMessage::LOG_ERASE(_) => self.log_transfer.on_erase(&mut self.net),
             MavMessage::REQUEST_DATA_STREAM(m) => {
                 self.on_request_data_stream(from.chan, &m, now_us)
             }

@@ -26,7 +26,9 @@
 
 mod commands;
 mod dispatch;
+pub mod flight_log;
 mod frame;
+mod log_transfer;
 mod mission;
 mod modes;
 mod param;

@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::MavMessage;
 
+use super::flight_log::LogStore;
 use super::LinkSpec;
 use super::{frame, telemetry};
 
@@ -178,6 +179,8 @@ pub struct Transport {
     pub stats: TxStats,
     /// `id` of the last chunked STATUSTEXT (1.., wrapping past 0).
     text_id: u16,
+    /// The flight logs: every frame sent on channel 0 is recorded while a flight is.
+    pub logs: LogStore,
 }
 
 impl Drop for Transport {
@@ -241,6 +244,7 @@ impl Transport {
             tasks,
             stats: TxStats::default(),
             text_id: 0,
+            logs: LogStore::default(),
         })
     }
 
@@ -319,6 +323,9 @@ impl Transport {
         c.seq = c.seq.wrapping_add(1);
         let ok = c.socket.send_to(raw.raw_bytes(), to.addr).is_ok();
         self.count(ok);
+        if to.chan == 0 {
+            self.logs.record(raw.raw_bytes());
+        }
     }
 
     /// Send already-encoded bytes to one client (the sequence byte is the caller's).
@@ -363,6 +370,9 @@ impl Transport {
         }
         self.stats.sent += sent;
         self.stats.send_dropped += dropped;
+        if chan == 0 {
+            self.logs.record(bytes);
+        }
     }
 
     /// Send `msg` to every peer of every channel.

@@ -12,6 +12,7 @@ use crate::autopilot::status::Event;
 
 use super::commands::AckCache;
 use super::frame::{self, Decoded};
+use super::log_transfer::LogTransfer;
 use super::mission::MissionProtocol;
 use super::param::ParamProtocol;
 use super::streams::{StreamTable, STREAMS};
@@ -26,6 +27,7 @@ pub struct VehicleLink {
     pub(super) acks: AckCache,
     pub(super) mission: MissionProtocol,
     pub(super) params: ParamProtocol,
+    pub(super) log_transfer: LogTransfer,
     pub(super) rc: ManualInput,
     pub(super) stats: LinkStats,
     /// (seq, total, state) of the last MISSION_CURRENT sent on change.
@@ -56,6 +58,7 @@ impl VehicleLink {
             acks: AckCache::default(),
             mission: MissionProtocol::default(),
             params: ParamProtocol::default(),
+            log_transfer: LogTransfer::default(),
             rc: ManualInput {
                 pitch: 0.0,
                 roll: 0.0,
@@ -104,11 +107,14 @@ impl VehicleLink {
     /// message (answers go out in this call), run protocol timeouts, then send the
     /// events and the telemetry due now.
     pub fn poll(&mut self, now_us: u64, vehicle: &mut impl VehicleApi) {
+        self.follow_flight(now_us, vehicle);
         while let Some(d) = self.net.try_recv() {
             for_each(&d.bytes, |dec| {
                 self.on_frame(dec, d.chan, d.from, d.at, now_us, vehicle)
             });
         }
+        self.follow_flight(now_us, vehicle);
+        self.log_transfer.tick(&mut self.net);
         self.mission.tick(now_us, &mut self.net);
         self.params.tick(&mut self.net, vehicle.params());
         for e in vehicle.take_events() {
@@ -120,6 +126,19 @@ impl VehicleLink {
             self.net.expire_peers(Instant::now());
         }
         self.send_streams(now_us, vehicle);
+    }
+
+    /// Keep the flight log in step with the vehicle: a log per armed flight, frames
+    /// stamped with simulated UTC (time since boot when UTC is unknown).
+    fn follow_flight(&mut self, now_us: u64, vehicle: &impl VehicleApi) {
+        let s = vehicle.status();
+        let logs = &mut self.net.logs;
+        logs.set_time(s.utc_at_boot_us.unwrap_or(0).saturating_add(now_us));
+        match (s.armed, logs.recording()) {
+            (true, false) => logs.start(),
+            (false, true) => logs.finish(),
+            _ => {}
+        }
     }
 
     fn send_streams(&mut self, now_us: u64, vehicle: &impl VehicleApi) {
