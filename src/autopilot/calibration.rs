@@ -42,7 +42,13 @@ pub const GYRO_DEVICE_ID: f64 = 1_310_988.0;
 pub const ACCEL_DEVICE_ID: f64 = 1_310_988.0;
 pub const MAG_DEVICE_ID: f64 = 197_388.0;
 
-const fn p(name: &'static str, kind: ParamKind, default: f64, unit: &'static str, d: &'static str) -> ParamDef {
+const fn p(
+    name: &'static str,
+    kind: ParamKind,
+    default: f64,
+    unit: &'static str,
+    d: &'static str,
+) -> ParamDef {
     let (min, max) = match kind {
         ParamKind::Int => (0.0, 2_147_483_647.0),
         ParamKind::Float => (-1000.0, 1000.0),
@@ -60,21 +66,111 @@ const fn p(name: &'static str, kind: ParamKind, default: f64, unit: &'static str
 
 /// Calibration parameters (PX4 names; device ids are PX4 SITL's).
 pub const PARAMS: &[ParamDef] = &[
-    p("CAL_GYRO0_ID", ParamKind::Int, GYRO_DEVICE_ID, "", "Gyro 0 device id (0 = uncalibrated)"),
-    p("CAL_GYRO0_XOFF", ParamKind::Float, 0.0, "rad/s", "Gyro 0 X-axis offset"),
-    p("CAL_GYRO0_YOFF", ParamKind::Float, 0.0, "rad/s", "Gyro 0 Y-axis offset"),
-    p("CAL_GYRO0_ZOFF", ParamKind::Float, 0.0, "rad/s", "Gyro 0 Z-axis offset"),
-    p("CAL_ACC0_ID", ParamKind::Int, ACCEL_DEVICE_ID, "", "Accelerometer 0 device id"),
-    p("CAL_ACC0_XOFF", ParamKind::Float, 0.0, "m/s^2", "Accelerometer 0 X-axis offset"),
-    p("CAL_ACC0_YOFF", ParamKind::Float, 0.0, "m/s^2", "Accelerometer 0 Y-axis offset"),
-    p("CAL_ACC0_ZOFF", ParamKind::Float, 0.0, "m/s^2", "Accelerometer 0 Z-axis offset"),
-    p("CAL_MAG0_ID", ParamKind::Int, MAG_DEVICE_ID, "", "Magnetometer 0 device id"),
-    p("CAL_MAG0_XOFF", ParamKind::Float, 0.0, "gauss", "Magnetometer 0 X-axis offset"),
-    p("CAL_MAG0_YOFF", ParamKind::Float, 0.0, "gauss", "Magnetometer 0 Y-axis offset"),
-    p("CAL_MAG0_ZOFF", ParamKind::Float, 0.0, "gauss", "Magnetometer 0 Z-axis offset"),
-    p("SENS_BOARD_X_OFF", ParamKind::Float, 0.0, "deg", "Board rotation roll offset (level horizon)"),
-    p("SENS_BOARD_Y_OFF", ParamKind::Float, 0.0, "deg", "Board rotation pitch offset (level horizon)"),
-    p("SENS_BOARD_Z_OFF", ParamKind::Float, 0.0, "deg", "Board rotation yaw offset"),
+    p(
+        "CAL_GYRO0_ID",
+        ParamKind::Int,
+        GYRO_DEVICE_ID,
+        "",
+        "Gyro 0 device id (0 = uncalibrated)",
+    ),
+    p(
+        "CAL_GYRO0_XOFF",
+        ParamKind::Float,
+        0.0,
+        "rad/s",
+        "Gyro 0 X-axis offset",
+    ),
+    p(
+        "CAL_GYRO0_YOFF",
+        ParamKind::Float,
+        0.0,
+        "rad/s",
+        "Gyro 0 Y-axis offset",
+    ),
+    p(
+        "CAL_GYRO0_ZOFF",
+        ParamKind::Float,
+        0.0,
+        "rad/s",
+        "Gyro 0 Z-axis offset",
+    ),
+    p(
+        "CAL_ACC0_ID",
+        ParamKind::Int,
+        ACCEL_DEVICE_ID,
+        "",
+        "Accelerometer 0 device id",
+    ),
+    p(
+        "CAL_ACC0_XOFF",
+        ParamKind::Float,
+        0.0,
+        "m/s^2",
+        "Accelerometer 0 X-axis offset",
+    ),
+    p(
+        "CAL_ACC0_YOFF",
+        ParamKind::Float,
+        0.0,
+        "m/s^2",
+        "Accelerometer 0 Y-axis offset",
+    ),
+    p(
+        "CAL_ACC0_ZOFF",
+        ParamKind::Float,
+        0.0,
+        "m/s^2",
+        "Accelerometer 0 Z-axis offset",
+    ),
+    p(
+        "CAL_MAG0_ID",
+        ParamKind::Int,
+        MAG_DEVICE_ID,
+        "",
+        "Magnetometer 0 device id",
+    ),
+    p(
+        "CAL_MAG0_XOFF",
+        ParamKind::Float,
+        0.0,
+        "gauss",
+        "Magnetometer 0 X-axis offset",
+    ),
+    p(
+        "CAL_MAG0_YOFF",
+        ParamKind::Float,
+        0.0,
+        "gauss",
+        "Magnetometer 0 Y-axis offset",
+    ),
+    p(
+        "CAL_MAG0_ZOFF",
+        ParamKind::Float,
+        0.0,
+        "gauss",
+        "Magnetometer 0 Z-axis offset",
+    ),
+    p(
+        "SENS_BOARD_X_OFF",
+        ParamKind::Float,
+        0.0,
+        "deg",
+        "Board rotation roll offset (level horizon)",
+    ),
+    p(
+        "SENS_BOARD_Y_OFF",
+        ParamKind::Float,
+        0.0,
+        "deg",
+        "Board rotation pitch offset (level horizon)",
+    ),
+    p(
+        "SENS_BOARD_Z_OFF",
+        ParamKind::Float,
+        0.0,
+        "deg",
+        "Board rotation yaw offset",
+    ),
 ];
 
 /// Offsets and board rotation applied to raw samples before the estimator (PX4
@@ -235,7 +331,8 @@ impl Calibration {
         if req == CalibrationRequest::Cancel {
             if self.active() {
                 self.state = State::Idle;
-                out.texts.push((CRITICAL, "[cal] calibration cancelled".into()));
+                out.texts
+                    .push((CRITICAL, "[cal] calibration cancelled".into()));
             }
             return CommandResult::Accepted;
         }
@@ -260,7 +357,10 @@ impl Calibration {
             CalibrationRequest::Level => (
                 "level",
                 State::Level {
-                    base_deg: (params.get("SENS_BOARD_X_OFF"), params.get("SENS_BOARD_Y_OFF")),
+                    base_deg: (
+                        params.get("SENS_BOARD_X_OFF"),
+                        params.get("SENS_BOARD_Y_OFF"),
+                    ),
                     tries: 0,
                     since_us: now_us,
                     sum: (0.0, 0.0),
@@ -303,7 +403,12 @@ impl Calibration {
         self.next_us = now_us + TICK_US;
         let finished = match &mut self.state {
             State::Idle => false,
-            State::Gyro { tries, sum, n, last } => gyro_tick(raw, tries, sum, n, last, out),
+            State::Gyro {
+                tries,
+                sum,
+                n,
+                last,
+            } => gyro_tick(raw, tries, sum, n, last, out),
             State::Level {
                 base_deg,
                 tries,
@@ -322,12 +427,15 @@ impl Calibration {
                 let progress = ((now_us - *since_us) * 100 / LEVEL_WINDOW_US) as i64;
                 if progress >= *reported + 20 && progress < 100 {
                     *reported = progress;
-                    out.texts.push((INFO, format!("[cal] progress <{progress}>")));
+                    out.texts
+                        .push((INFO, format!("[cal] progress <{progress}>")));
                 }
                 if now_us - *since_us < LEVEL_WINDOW_US {
                     false
                 } else {
-                    level_window_end(*base_deg, tries, since_us, sum, n, min, max, reported, now_us, out)
+                    level_window_end(
+                        *base_deg, tries, since_us, sum, n, min, max, reported, now_us, out,
+                    )
                 }
             }
             State::Orient {
@@ -338,7 +446,17 @@ impl Calibration {
                 sum,
                 mag_sum,
                 mag_n,
-            } => orient_tick(raw, *mag, phase, done, failures, sum, (mag_sum, mag_n), now_us, out),
+            } => orient_tick(
+                raw,
+                *mag,
+                phase,
+                done,
+                failures,
+                sum,
+                (mag_sum, mag_n),
+                now_us,
+                out,
+            ),
         };
         if finished {
             self.state = State::Idle;
@@ -572,7 +690,11 @@ fn orient_tick(
             if *n % (SIDE_SAMPLES / 2) == 0 && !mag {
                 out.texts.push((
                     INFO,
-                    format!("[cal] {} side calibration: progress <{}>", SIDES[s], *n * 100 / SIDE_SAMPLES),
+                    format!(
+                        "[cal] {} side calibration: progress <{}>",
+                        SIDES[s],
+                        *n * 100 / SIDE_SAMPLES
+                    ),
                 ));
             }
             if mag && !enough && now_us - *t0 >= MAG_SIDE_US {
@@ -678,21 +800,41 @@ mod tests {
         let mut cal = Calibration::default();
         let mut out = CalOutput::default();
         assert_eq!(
-            cal.start(CalibrationRequest::Gyro, false, &ParamStore::default(), 0, &mut out),
+            cal.start(
+                CalibrationRequest::Gyro,
+                false,
+                &ParamStore::default(),
+                0,
+                &mut out
+            ),
             CommandResult::Accepted
         );
         let bias = Vec3::new(0.01, -0.02, 0.003);
-        let t = run(&mut cal, 0, 10_000_000, |t| {
-            let n = ((t / 1000) % 7) as f64 * 1e-4;
-            sample(bias + Vec3::repeat(n), LEVEL)
-        }, &mut out);
+        let t = run(
+            &mut cal,
+            0,
+            10_000_000,
+            |t| {
+                let n = ((t / 1000) % 7) as f64 * 1e-4;
+                sample(bias + Vec3::repeat(n), LEVEL)
+            },
+            &mut out,
+        );
         assert!(!cal.active(), "finished");
-        assert!(t < 1_100_000, "250 samples at 4 ms take about 1 s, took {t} µs");
+        assert!(
+            t < 1_100_000,
+            "250 samples at 4 ms take about 1 s, took {t} µs"
+        );
         let texts: Vec<&str> = out.texts.iter().map(|t| t.1.as_str()).collect();
         assert_eq!(texts[0], "[cal] calibration started: 2 gyro");
         assert!(texts.contains(&"[cal] progress <50>"));
         assert_eq!(*texts.last().unwrap(), "[cal] calibration done: gyro");
-        let x = out.params.iter().find(|p| p.0 == "CAL_GYRO0_XOFF").unwrap().1;
+        let x = out
+            .params
+            .iter()
+            .find(|p| p.0 == "CAL_GYRO0_XOFF")
+            .unwrap()
+            .1;
         assert!((x - bias.x).abs() < 5e-4, "{x}");
     }
 
@@ -700,12 +842,24 @@ mod tests {
     fn gyro_of_a_moving_vehicle_retries_then_fails() {
         let mut cal = Calibration::default();
         let mut out = CalOutput::default();
-        cal.start(CalibrationRequest::Gyro, false, &ParamStore::default(), 0, &mut out);
+        cal.start(
+            CalibrationRequest::Gyro,
+            false,
+            &ParamStore::default(),
+            0,
+            &mut out,
+        );
         // A rate that ramps: the recent median is far from the window's mean.
-        run(&mut cal, 0, 60_000_000, |t| {
-            let phase = (t % 1_000_000) as f64 * 1e-6;
-            sample(Vec3::new(phase, 0.0, 0.0), LEVEL)
-        }, &mut out);
+        run(
+            &mut cal,
+            0,
+            60_000_000,
+            |t| {
+                let phase = (t % 1_000_000) as f64 * 1e-6;
+                sample(Vec3::new(phase, 0.0, 0.0), LEVEL)
+            },
+            &mut out,
+        );
         assert!(!cal.active());
         let texts: Vec<&str> = out.texts.iter().map(|t| t.1.as_str()).collect();
         assert!(texts.contains(&"[cal] motion, retrying.."));
@@ -717,8 +871,20 @@ mod tests {
     fn accel_on_a_still_vehicle_does_the_down_side_then_times_out_and_cancel_works() {
         let mut cal = Calibration::default();
         let mut out = CalOutput::default();
-        cal.start(CalibrationRequest::Accel, false, &ParamStore::default(), 0, &mut out);
-        run(&mut cal, 0, 4_000_000, |_| sample(Vec3::zeros(), LEVEL), &mut out);
+        cal.start(
+            CalibrationRequest::Accel,
+            false,
+            &ParamStore::default(),
+            0,
+            &mut out,
+        );
+        run(
+            &mut cal,
+            0,
+            4_000_000,
+            |_| sample(Vec3::zeros(), LEVEL),
+            &mut out,
+        );
         let texts: Vec<&str> = out.texts.iter().map(|t| t.1.as_str()).collect();
         assert!(texts.contains(&"[cal] pending: back front left right up down"));
         assert!(texts.contains(&"[cal] down orientation detected"));
@@ -727,11 +893,23 @@ mod tests {
         // Cancel mid-way.
         let mut c2 = cal.clone();
         let mut o2 = CalOutput::default();
-        c2.start(CalibrationRequest::Cancel, false, &ParamStore::default(), 4_000_000, &mut o2);
+        c2.start(
+            CalibrationRequest::Cancel,
+            false,
+            &ParamStore::default(),
+            4_000_000,
+            &mut o2,
+        );
         assert!(!c2.active());
         assert_eq!(o2.texts[0].1, "[cal] calibration cancelled");
         // Left alone: five repeats of the done side, then the PX4 timeout.
-        run(&mut cal, 4_000_000, 60_000_000, |_| sample(Vec3::zeros(), LEVEL), &mut out);
+        run(
+            &mut cal,
+            4_000_000,
+            60_000_000,
+            |_| sample(Vec3::zeros(), LEVEL),
+            &mut out,
+        );
         assert!(!cal.active());
         let last = &out.texts.last().unwrap().1;
         assert_eq!(last, "[cal] calibration failed: timeout: no motion");
@@ -743,17 +921,41 @@ mod tests {
         let mut cal = Calibration::default();
         let mut out = CalOutput::default();
         assert!(matches!(
-            cal.start(CalibrationRequest::Level, true, &ParamStore::default(), 0, &mut out),
+            cal.start(
+                CalibrationRequest::Level,
+                true,
+                &ParamStore::default(),
+                0,
+                &mut out
+            ),
             CommandResult::TemporarilyRejected(_)
         ));
         assert_eq!(
-            cal.start(CalibrationRequest::Cancel, false, &ParamStore::default(), 0, &mut out),
+            cal.start(
+                CalibrationRequest::Cancel,
+                false,
+                &ParamStore::default(),
+                0,
+                &mut out
+            ),
             CommandResult::Accepted
         );
         assert!(out.texts.is_empty());
-        cal.start(CalibrationRequest::Mag, false, &ParamStore::default(), 0, &mut out);
+        cal.start(
+            CalibrationRequest::Mag,
+            false,
+            &ParamStore::default(),
+            0,
+            &mut out,
+        );
         assert!(matches!(
-            cal.start(CalibrationRequest::Gyro, false, &ParamStore::default(), 0, &mut out),
+            cal.start(
+                CalibrationRequest::Gyro,
+                false,
+                &ParamStore::default(),
+                0,
+                &mut out
+            ),
             CommandResult::TemporarilyRejected(_)
         ));
     }
@@ -762,7 +964,13 @@ mod tests {
     fn level_completes_on_a_level_still_vehicle() {
         let mut cal = Calibration::default();
         let mut out = CalOutput::default();
-        cal.start(CalibrationRequest::Level, false, &ParamStore::default(), 0, &mut out);
+        cal.start(
+            CalibrationRequest::Level,
+            false,
+            &ParamStore::default(),
+            0,
+            &mut out,
+        );
         let att = Quat::from_euler_angles(0.01, -0.02, 0.0);
         let mut t = 0;
         while cal.active() && t < 5_000_000 {
@@ -770,7 +978,12 @@ mod tests {
             t += 1000;
         }
         assert_eq!(out.texts.last().unwrap().1, "[cal] calibration done: level");
-        let x = out.params.iter().find(|p| p.0 == "SENS_BOARD_X_OFF").unwrap().1;
+        let x = out
+            .params
+            .iter()
+            .find(|p| p.0 == "SENS_BOARD_X_OFF")
+            .unwrap()
+            .1;
         assert!((x - 0.01f64.to_degrees()).abs() < 1e-6);
     }
 
@@ -782,10 +995,17 @@ mod tests {
         let c = SensorCorrection::from_store(&ps);
         let r = 5f64.to_radians();
         // A board rolled by 5°: gravity shows on y.
-        let raw = sample(Vec3::new(0.01, 0.0, 0.0), Vec3::new(0.0, -G * r.sin(), -G * r.cos()));
+        let raw = sample(
+            Vec3::new(0.01, 0.0, 0.0),
+            Vec3::new(0.0, -G * r.sin(), -G * r.cos()),
+        );
         let out = c.apply(&raw).unwrap();
         assert!(out.gyro_frd_rad_s.norm() < 1e-12);
-        assert!((out.accel_frd_m_s2 - LEVEL).norm() < 1e-9, "{}", out.accel_frd_m_s2);
+        assert!(
+            (out.accel_frd_m_s2 - LEVEL).norm() < 1e-9,
+            "{}",
+            out.accel_frd_m_s2
+        );
         assert!(SensorCorrection::from_store(&ParamStore::default())
             .apply(&raw)
             .is_none());

@@ -782,9 +782,9 @@ impl VehicleApi for Autopilot {
             }
             Command::Calibrate(req) => {
                 let mut out = CalOutput::default();
-                let r = self
-                    .calibration
-                    .start(req, self.armed, &self.params, self.now_us, &mut out);
+                let r =
+                    self.calibration
+                        .start(req, self.armed, &self.params, self.now_us, &mut out);
                 self.apply_calibration(out);
                 r
             }

@@ -304,11 +304,12 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
 
 /// MAV_CMD_PREFLIGHT_CALIBRATION params (PX4): p1 = 1 gyro, p2 = 1 mag, p5 = 1 accel /
 /// 2 level horizon; all zero = cancel. Baro (p3), RC (p4), p5 = 4 (quick accel),
-/// airspeed / ESC (p6, p7) are not simulated: UNSUPPORTED with a reason.
+/// airspeed / ESC (p6, p7) are not simulated: UNSUPPORTED with a reason. NaN = 0.
 fn calibration(p: &[f32; 7]) -> Result<CalibrationRequest, Refusal> {
+    // MAVSDK leaves params 6 and 7 unset (NaN): unset means 0.
     let mut v = [0.0f64; 7];
     for (i, x) in p.iter().enumerate() {
-        v[i] = required(*x, "calibration param")?;
+        v[i] = opt_finite(*x, "calibration param")?.unwrap_or(0.0);
     }
     let unsupported = |what: &str| {
         Err((
@@ -326,7 +327,9 @@ fn calibration(p: &[f32; 7]) -> Result<CalibrationRequest, Refusal> {
         [_, _, _, x, _, _, _] if x != 0.0 => unsupported("RC"),
         [_, _, _, _, _, x, _] if x != 0.0 => unsupported("airspeed"),
         [_, _, _, _, _, _, x] if x != 0.0 => unsupported("ESC"),
-        _ => Err(denied("[cal] one calibration at a time: gyro (p1), mag (p2), accel / level (p5)".into())),
+        _ => Err(denied(
+            "[cal] one calibration at a time: gyro (p1), mag (p2), accel / level (p5)".into(),
+        )),
     }
 }
 

@@ -219,12 +219,10 @@ impl VehicleLink {
                 self.offer_setpoint(from, sp, now_us, v);
             }
             MavMessage::LOG_REQUEST_LIST(m) => {
-                self.log_transfer
-                    .on_request_list(&from, &m, &mut self.net)
+                self.log_transfer.on_request_list(&from, &m, &mut self.net)
             }
             MavMessage::LOG_REQUEST_DATA(m) => {
-                self.log_transfer
-                    .on_request_data(&from, &m, &mut self.net)
+                self.log_transfer.on_request_data(&from, &m, &mut self.net)
             }
             MavMessage::LOG_REQUEST_END(_) => self.log_transfer.on_request_end(),
             MavMessage::LOG_ERASE(_) => self.log_transfer.on_erase(&mut self.net),

@@ -44,14 +44,28 @@ impl LogTransfer {
             net.send_to(to, &msg);
         }
         if m.start > last {
-            net.send_text_to(to, 4, &format!("Log list: no log {}..{} (have 0..{})", m.start, m.end, n - 1));
+            net.send_text_to(
+                to,
+                4,
+                &format!(
+                    "Log list: no log {}..{} (have 0..{})",
+                    m.start,
+                    m.end,
+                    n - 1
+                ),
+            );
         }
     }
 
     /// LOG_REQUEST_DATA: start (or replace) a transfer.
     pub fn on_request_data(&mut self, to: &Client, m: &LOG_REQUEST_DATA_DATA, net: &mut Transport) {
         let n = net.logs.entries().len();
-        let Some(size) = net.logs.entries().get(usize::from(m.id)).map(|e| e.bytes.len() as u32) else {
+        let Some(size) = net
+            .logs
+            .entries()
+            .get(usize::from(m.id))
+            .map(|e| e.bytes.len() as u32)
+        else {
             self.transfer = None;
             net.send_text_to(to, 4, &format!("Log {} not found ({n} logs)", m.id));
             return;
