@@ -256,6 +256,7 @@ enum Phase {
 }
 
 #[derive(Clone, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)] // one per autopilot, only while calibrating
 enum State {
     Idle,
     Gyro {
@@ -484,7 +485,7 @@ fn gyro_tick(
         last.remove(0);
     }
     last.push(w);
-    if *n % (GYRO_COUNT / 10) == 0 {
+    if (*n).is_multiple_of(GYRO_COUNT / 10) {
         out.texts
             .push((INFO, format!("[cal] progress <{}>", *n * 100 / GYRO_COUNT)));
     }
@@ -687,7 +688,7 @@ fn orient_tick(
             } else {
                 *n >= SIDE_SAMPLES
             };
-            if *n % (SIDE_SAMPLES / 2) == 0 && !mag {
+            if (*n).is_multiple_of(SIDE_SAMPLES / 2) && !mag {
                 out.texts.push((
                     INFO,
                     format!(

@@ -105,8 +105,8 @@ impl SimVehicle {
             } else if link.has_pending() {
                 link.poll(now_us, &mut self.autopilot);
             }
-            self.serve_request();
         }
+        self.serve_request();
         let sample = self.sensors.sample(&self.plant, now_us);
         self.accel_frd_m_s2 = sample.accel_frd_m_s2;
         let b = self.plant.battery();
@@ -144,5 +144,49 @@ impl SimVehicle {
     pub fn refresh_status(&mut self) {
         self.autopilot
             .refresh_status(self.accel_frd_m_s2, self.load);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::autopilot::command::Command;
+    use crate::autopilot::power::PowerAction;
+
+    #[test]
+    fn reboot_replaces_the_autopilot_and_keeps_the_plant() {
+        let airframe = Airframe::x650();
+        let home = GeoPoint {
+            lat_deg: 47.0,
+            lon_deg: 8.0,
+            alt_amsl_m: 400.0,
+        };
+        let mut v = SimVehicle::new(&airframe, home, PlantConfig::default(), 1);
+        v.set_sole_vehicle(true);
+        let dt = 0.001;
+        for i in 0..100 {
+            v.step(i * 1000, dt);
+        }
+        v.autopilot.set_param("RTL_RETURN_ALT", 42.0).unwrap();
+        let r = v
+            .autopilot
+            .command(Command::RebootShutdown(PowerAction::Reboot));
+        assert_eq!(r, crate::autopilot::command::CommandResult::Accepted);
+        v.step(100_000, dt);
+        assert_eq!(
+            v.autopilot.params().get("RTL_RETURN_ALT"),
+            60.0,
+            "defaults again"
+        );
+        assert!(!v.shutdown_requested);
+        let r = v
+            .autopilot
+            .command(Command::RebootShutdown(PowerAction::Shutdown));
+        assert_eq!(r, crate::autopilot::command::CommandResult::Accepted);
+        v.step(101_000, dt);
+        assert!(
+            v.shutdown_requested,
+            "sole vehicle: the runner ends the process"
+        );
     }
 }
