@@ -34,6 +34,8 @@ pub struct LogStore {
     /// [µs since the UNIX epoch] simulated UTC stamped on the next frames.
     utc_us: u64,
     full: bool,
+    /// Bytes held by `entries`.
+    kept: usize,
 }
 
 impl LogStore {
@@ -69,9 +71,10 @@ impl LogStore {
     pub fn finish(&mut self) {
         if let Some(mut e) = self.recording.take() {
             e.bytes.shrink_to_fit();
+            self.kept += e.bytes.len();
             self.entries.push_back(e);
             while self.entries.len() > MAX_ENTRIES {
-                self.entries.pop_front();
+                self.drop_oldest();
             }
         }
     }
@@ -79,6 +82,17 @@ impl LogStore {
     /// Remove every finished log (LOG_ERASE); a recording in progress carries on.
     pub fn erase(&mut self) {
         self.entries.clear();
+        self.kept = 0;
+    }
+
+    fn drop_oldest(&mut self) -> bool {
+        match self.entries.pop_front() {
+            Some(old) => {
+                self.kept -= old.bytes.len();
+                true
+            }
+            None => false,
+        }
     }
 
     /// Record one frame sent (stamped with the current time). Returns false once the
@@ -92,16 +106,15 @@ impl LogStore {
             return false;
         }
         let need = rec.bytes.len() + 8 + frame.len();
-        let mut kept: usize = self.entries.iter().map(|e| e.bytes.len()).sum();
-        while need + kept > MAX_TOTAL_BYTES {
-            match self.entries.pop_front() {
-                Some(old) => kept -= old.bytes.len(),
-                None => {
-                    self.full = true;
-                    return false;
-                }
+        while need + self.kept > MAX_TOTAL_BYTES {
+            if !self.drop_oldest() {
+                self.full = true;
+                return false;
             }
         }
+        let Some(rec) = self.recording.as_mut() else {
+            return true;
+        };
         rec.bytes.extend_from_slice(&self.utc_us.to_be_bytes());
         rec.bytes.extend_from_slice(frame);
         true
