@@ -91,7 +91,7 @@ fn a_flight_is_logged_listed_and_read_back_as_a_tlog() {
     while at < bytes.len() {
         let t = u64::from_be_bytes(bytes[at..at + 8].try_into().unwrap());
         assert!(
-            t >= last_t && t >= UTC0_US + 1_000_000 && t <= UTC0_US + 3_100_000,
+            t >= last_t && (UTC0_US + 1_000_000..=UTC0_US + 3_100_000).contains(&t),
             "{t}"
         );
         last_t = t;
