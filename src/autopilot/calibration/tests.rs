@@ -31,6 +31,19 @@ fn run(
     t
 }
 
+/// A calibration of `req` started at 0 on a disarmed vehicle with default params.
+fn started(req: CalibrationRequest) -> (Calibration, CalOutput) {
+    let mut cal = Calibration::default();
+    let mut out = CalOutput::default();
+    let r = cal.start(req, false, &ParamStore::default(), 0, &mut out);
+    assert_eq!(r, CommandResult::Accepted);
+    (cal, out)
+}
+
+fn texts_of(out: &CalOutput) -> Vec<&str> {
+    out.texts.iter().map(|t| t.1.as_str()).collect()
+}
+
 const LEVEL: Vec3 = Vec3::new(0.0, 0.0, -G);
 
 #[test]
@@ -63,7 +76,7 @@ fn gyro_of_a_still_vehicle_measures_the_bias() {
         t < 1_100_000,
         "250 samples at 4 ms take about 1 s, took {t} µs"
     );
-    let texts: Vec<&str> = out.texts.iter().map(|t| t.1.as_str()).collect();
+    let texts = texts_of(&out);
     assert_eq!(texts[0], "[cal] calibration started: 2 gyro");
     assert!(texts.contains(&"[cal] progress <50>"));
     assert_eq!(*texts.last().unwrap(), "[cal] calibration done: gyro");
@@ -78,15 +91,7 @@ fn gyro_of_a_still_vehicle_measures_the_bias() {
 
 #[test]
 fn gyro_of_a_moving_vehicle_retries_then_fails() {
-    let mut cal = Calibration::default();
-    let mut out = CalOutput::default();
-    cal.start(
-        CalibrationRequest::Gyro,
-        false,
-        &ParamStore::default(),
-        0,
-        &mut out,
-    );
+    let (mut cal, mut out) = started(CalibrationRequest::Gyro);
     // A rate that ramps: the recent median is far from the window's mean.
     run(
         &mut cal,
@@ -99,7 +104,7 @@ fn gyro_of_a_moving_vehicle_retries_then_fails() {
         &mut out,
     );
     assert!(!cal.active());
-    let texts: Vec<&str> = out.texts.iter().map(|t| t.1.as_str()).collect();
+    let texts = texts_of(&out);
     assert!(texts.contains(&"[cal] motion, retrying.."));
     assert_eq!(*texts.last().unwrap(), "[cal] calibration failed: gyro");
     assert!(out.params.is_empty(), "nothing stored");
@@ -107,15 +112,7 @@ fn gyro_of_a_moving_vehicle_retries_then_fails() {
 
 #[test]
 fn accel_on_a_still_vehicle_does_the_down_side_then_times_out_and_cancel_works() {
-    let mut cal = Calibration::default();
-    let mut out = CalOutput::default();
-    cal.start(
-        CalibrationRequest::Accel,
-        false,
-        &ParamStore::default(),
-        0,
-        &mut out,
-    );
+    let (mut cal, mut out) = started(CalibrationRequest::Accel);
     run(
         &mut cal,
         0,
@@ -123,7 +120,7 @@ fn accel_on_a_still_vehicle_does_the_down_side_then_times_out_and_cancel_works()
         |_| sample(Vec3::zeros(), LEVEL),
         &mut out,
     );
-    let texts: Vec<&str> = out.texts.iter().map(|t| t.1.as_str()).collect();
+    let texts = texts_of(&out);
     assert!(texts.contains(&"[cal] pending: back front left right up down"));
     assert!(texts.contains(&"[cal] down orientation detected"));
     assert!(texts.contains(&"[cal] down side done, rotate to a different side"));
@@ -200,15 +197,7 @@ fn refused_when_armed_or_busy_and_cancel_idle_is_harmless() {
 
 #[test]
 fn level_completes_on_a_level_still_vehicle() {
-    let mut cal = Calibration::default();
-    let mut out = CalOutput::default();
-    cal.start(
-        CalibrationRequest::Level,
-        false,
-        &ParamStore::default(),
-        0,
-        &mut out,
-    );
+    let (mut cal, mut out) = started(CalibrationRequest::Level);
     let att = Quat::from_euler_angles(0.01, -0.02, 0.0);
     let mut t = 0;
     while cal.active() && t < 5_000_000 {
@@ -251,15 +240,7 @@ fn correction_removes_offsets_and_board_tilt() {
 
 #[test]
 fn accel_six_sides_store_the_midpoints_and_mag_needs_a_turn() {
-    let mut cal = Calibration::default();
-    let mut out = CalOutput::default();
-    cal.start(
-        CalibrationRequest::Accel,
-        false,
-        &ParamStore::default(),
-        0,
-        &mut out,
-    );
+    let (mut cal, mut out) = started(CalibrationRequest::Accel);
     // A bias of (0.1, -0.2, 0.3) m/s² on a vehicle turned to each side for 4 s.
     let bias = Vec3::new(0.1, -0.2, 0.3);
     let sides = [
@@ -284,15 +265,7 @@ fn accel_six_sides_store_the_midpoints_and_mag_needs_a_turn() {
     assert!((get("CAL_ACC0_YOFF") - bias.y).abs() < 1e-9);
     assert!((get("CAL_ACC0_ZOFF") - bias.z).abs() < 1e-9);
 
-    let mut cal = Calibration::default();
-    let mut out = CalOutput::default();
-    cal.start(
-        CalibrationRequest::Mag,
-        false,
-        &ParamStore::default(),
-        0,
-        &mut out,
-    );
+    let (mut cal, mut out) = started(CalibrationRequest::Mag);
     run(
         &mut cal,
         0,
@@ -300,7 +273,7 @@ fn accel_six_sides_store_the_midpoints_and_mag_needs_a_turn() {
         |_| sample(Vec3::zeros(), LEVEL),
         &mut out,
     );
-    let texts: Vec<&str> = out.texts.iter().map(|t| t.1.as_str()).collect();
+    let texts = texts_of(&out);
     assert!(texts.contains(&"[cal] Rotate vehicle"), "{texts:?}");
     assert_eq!(
         *texts.last().unwrap(),
