@@ -12,6 +12,7 @@ pub mod commander;
 pub mod control;
 pub mod estimate;
 pub mod estimator;
+pub mod home_check;
 pub mod mission;
 pub mod navigator;
 pub mod params;

@@ -715,10 +715,15 @@ impl VehicleApi for Autopilot {
                 },
             },
             Command::SetHome(p) => {
-                let home =
-                    p.unwrap_or_else(|| self.frame.to_geo(&self.estimator.estimate().pos_ned_m));
-                self.set_home(home);
-                CommandResult::Accepted
+                let here = self.frame.to_geo(&self.estimator.estimate().pos_ned_m);
+                let home = p.unwrap_or(here);
+                match super::home_check::check_home(&home, &here) {
+                    Ok(()) => {
+                        self.set_home(home);
+                        CommandResult::Accepted
+                    }
+                    Err(why) => CommandResult::Denied(why),
+                }
             }
             Command::SetMissionCurrent(seq) => {
                 if usize::from(seq) < self.mission.len() && self.navigator.set_current(seq) {

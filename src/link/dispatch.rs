@@ -161,16 +161,17 @@ impl VehicleLink {
             }
             MavMessage::MISSION_REQUEST_LIST(m) => {
                 self.mission
-                    .on_request_list(from, m.mission_type, &mut self.net, v)
+                    .on_request_list(from, m.mission_type, now_us, &mut self.net, v)
             }
             MavMessage::MISSION_REQUEST_INT(m) => {
                 self.mission
-                    .on_request(from, m.seq, true, m.mission_type, &mut self.net, v)
+                    .on_request(from, m.seq, true, m.mission_type, now_us, &mut self.net, v)
             }
             MavMessage::MISSION_REQUEST(m) => {
                 self.mission
-                    .on_request(from, m.seq, false, m.mission_type, &mut self.net, v)
+                    .on_request(from, m.seq, false, m.mission_type, now_us, &mut self.net, v)
             }
+            MavMessage::MISSION_ACK(_) => self.mission.on_ack(&from),
             MavMessage::MISSION_CLEAR_ALL(m) => {
                 self.mission
                     .on_clear(from, m.mission_type, &mut self.net, v)
@@ -233,7 +234,20 @@ impl VehicleLink {
         v: &mut impl VehicleApi,
     ) {
         match sp {
-            Some(sp) => v.setpoint(sp, now_us),
+            Some(sp) => match setpoint::check_range(&sp) {
+                Ok(()) => {
+                    self.warned_far_setpoint = false;
+                    v.setpoint(sp, now_us)
+                }
+                Err(why) => {
+                    // Once per run of refused setpoints (they stream at 10-50 Hz).
+                    self.stats.setpoints_dropped += 1;
+                    if !self.warned_far_setpoint {
+                        self.warned_far_setpoint = true;
+                        self.net.send_text_to(&from, 4, &why);
+                    }
+                }
+            },
             None => {
                 self.stats.setpoints_dropped += 1;
                 if !self.warned_setpoint {

@@ -1,5 +1,6 @@
 //! MAVLink framing on byte buffers: split a UDP datagram into frames (MAVLink 1 and 2,
-//! CRC checked, signatures skipped, not verified) and encode outgoing MAVLink 2 frames
+//! CRC checked, signatures skipped, not verified; MAVLink 2 frames with an undefined
+//! incompatibility flag discarded, as the spec and the C library do) and encode outgoing MAVLink 2 frames
 //! into a stack buffer. No allocation on either path.
 
 use mavlink::dialects::common::{MavMessage, COMMAND_ACK_DATA};
@@ -13,14 +14,12 @@ const STX_V1: u8 = 0xFE;
 const STX_V2: u8 = 0xFD;
 /// MAVLink 2 incompatibility flag: the frame carries a 13-byte signature.
 const IFLAG_SIGNED: u8 = 0x01;
-/// MAVLink 2 incompatibility flag: 32-bit system id (3 extra header bytes).
-const IFLAG_SYSID32: u8 = 0x02;
 
 /// One frame whose CRC checked out.
 #[derive(Debug)]
 pub struct RawFrame<'a> {
     pub version: MavlinkVersion,
-    /// Sender system id (low 8 bits; MAVLink 2's 32-bit ids are truncated).
+    /// Sender system id.
     pub sysid: u8,
     /// Sender component id.
     pub compid: u8,
@@ -97,14 +96,19 @@ fn try_frame(b: &[u8]) -> Option<(usize, RawFrame<'_>)> {
             // STX len incompat compat seq sys [sys32 x3] comp msgid(3) payload crc(2) [sig 13]
             let len = usize::from(*b.get(1)?);
             let incompat = *b.get(2)?;
-            let extra = if incompat & IFLAG_SYSID32 != 0 { 3 } else { 0 };
-            let hdr = 10 + extra;
+            // The MAVLink 2 spec: a frame with an incompatibility flag the receiver does
+            // not understand must be discarded. Only 0x01 (signed) is defined; the frame
+            // is bad (its bytes are skipped like junk), never executed.
+            if incompat & !IFLAG_SIGNED != 0 {
+                return None;
+            }
+            let hdr = 10;
             let sig = if incompat & IFLAG_SIGNED != 0 { 13 } else { 0 };
             let total = hdr + len + 2 + sig;
             if b.len() < total {
                 return None;
             }
-            let msgid = u32::from_le_bytes([b[7 + extra], b[8 + extra], b[9 + extra], 0]);
+            let msgid = u32::from_le_bytes([b[7], b[8], b[9], 0]);
             let crc = u16::from_le_bytes([b[hdr + len], b[hdr + len + 1]]);
             if calculate_crc(&b[1..hdr + len], MavMessage::extra_crc(msgid)) != crc {
                 return None;
@@ -112,7 +116,7 @@ fn try_frame(b: &[u8]) -> Option<(usize, RawFrame<'_>)> {
             let frame = RawFrame {
                 version: MavlinkVersion::V2,
                 sysid: b[5],
-                compid: b[6 + extra],
+                compid: b[6],
                 msgid,
                 payload: &b[hdr..hdr + len],
             };
@@ -228,6 +232,27 @@ mod tests {
             got += 1;
         });
         assert_eq!(got, 2);
+    }
+
+    #[test]
+    fn undefined_incompat_flags_are_discarded() {
+        for flag in [0x02u8, 0x04, 0x80, 0x81] {
+            let raw = encode(4, 0, &hb());
+            let mut b = raw.raw_bytes().to_vec();
+            b[2] |= flag;
+            let n = b.len();
+            let crc = calculate_crc(&b[1..n - 2], HEARTBEAT_DATA::EXTRA_CRC);
+            b[n - 2..].copy_from_slice(&crc.to_le_bytes());
+            if flag & IFLAG_SIGNED != 0 {
+                b.extend_from_slice(&[0xAA; 13]);
+            }
+            let (mut msgs, mut bad) = (0, 0);
+            for_each_frame(&b, |d| match d {
+                Decoded::Bad => bad += 1,
+                _ => msgs += 1,
+            });
+            assert_eq!((msgs, bad), (0, 1), "incompat_flags {flag:#04x}");
+        }
     }
 
     #[test]

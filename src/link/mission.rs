@@ -9,6 +9,7 @@ use crate::autopilot::mission::{ItemError, ItemErrorKind, MissionFrame, MissionI
 use mavlink::dialects::common::*;
 use mavlink::Message;
 
+use super::mission_download::Downloads;
 use super::transport::{Client, Transport};
 
 /// Largest mission accepted (MISSION_COUNT above → NO_SPACE).
@@ -29,10 +30,12 @@ struct Upload {
     seq_errors: u8,
 }
 
-/// Upload state of one vehicle (download is stateless).
+/// Upload state of one vehicle, and its downloads in progress (each reads one
+/// consistent mission, see `mission_download`).
 #[derive(Default)]
 pub struct MissionProtocol {
     upload: Option<Upload>,
+    downloads: Downloads,
     /// The last completed upload: (client, last seq, final answer), so a client that
     /// missed the MISSION_ACK and resends its last item gets the answer again.
     done: Option<(Client, u16, MavMissionResult)>,
@@ -253,6 +256,7 @@ impl MissionProtocol {
             return;
         }
         if m.count == 0 {
+            self.downloads.before_change(v.mission());
             v.clear_mission();
             net.send_to(
                 &from,
@@ -285,14 +289,21 @@ impl MissionProtocol {
         v: &mut impl VehicleApi,
     ) {
         let Some(u) = self.upload.as_mut() else {
-            if let Some((c, seq, result)) = self.done {
-                if c == from && seq == w.seq {
+            match self.done {
+                Some((c, seq, result)) if c == from && seq == w.seq => {
                     net.send_to(&from, &ack(&from, result, w.mission_type));
                 }
+                // An item for a transfer this client never started: PX4's answer.
+                _ => refuse_item(&from, "IGN MISSION_ITEM: No transfer", w, net),
             }
             return;
         };
-        if u.client != from || w.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+        if u.client != from {
+            // Another client is uploading: its transfer is not touched.
+            refuse_item(&from, "IGN MISSION_ITEM: Busy", w, net);
+            return;
+        }
+        if w.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
             return;
         }
         let expected = u.items.len() as u16;
@@ -345,6 +356,7 @@ impl MissionProtocol {
                 let Some(done) = self.upload.take() else {
                     return;
                 };
+                self.downloads.before_change(v.mission());
                 let result = match v.replace_mission(done.items) {
                     Ok(()) => MavMissionResult::MAV_MISSION_ACCEPTED,
                     Err((seq, e)) => {
@@ -361,6 +373,7 @@ impl MissionProtocol {
 
     /// Per-poll timeout handling on the sim clock.
     pub fn tick(&mut self, now_us: u64, net: &mut Transport) {
+        self.downloads.expire(now_us);
         let Some(u) = self.upload.as_mut() else {
             return;
         };
@@ -392,15 +405,18 @@ impl MissionProtocol {
         net.send_to(&c, &request(&c, seq));
     }
 
-    /// MISSION_REQUEST_LIST: answer with the count (0 for FENCE/RALLY).
+    /// MISSION_REQUEST_LIST: answer with the count (0 for FENCE/RALLY); a MISSION
+    /// download starts.
     pub fn on_request_list(
-        &self,
+        &mut self,
         from: Client,
         mission_type: MavMissionType,
+        now_us: u64,
         net: &mut Transport,
         v: &impl VehicleApi,
     ) {
         let count = if mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
+            self.downloads.start(from, now_us);
             v.mission().len() as u16
         } else {
             0
@@ -417,17 +433,25 @@ impl MissionProtocol {
         );
     }
 
-    /// MISSION_REQUEST_INT (`int`) or MISSION_REQUEST: send the stored item.
+    /// MISSION_ACK from a client: its download (if any) is over.
+    pub fn on_ack(&mut self, from: &Client) {
+        self.downloads.end(from);
+    }
+
+    /// MISSION_REQUEST_INT (`int`) or MISSION_REQUEST: send the item of the mission the
+    /// client's download started on.
+    #[allow(clippy::too_many_arguments)]
     pub fn on_request(
-        &self,
+        &mut self,
         from: Client,
         seq: u16,
         int: bool,
         mission_type: MavMissionType,
+        now_us: u64,
         net: &mut Transport,
         v: &impl VehicleApi,
     ) {
-        let items = v.mission();
+        let items = self.downloads.items(&from, now_us, v.mission());
         let Some(it) = items
             .get(usize::from(seq))
             .filter(|_| mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION)
@@ -503,6 +527,7 @@ impl MissionProtocol {
             mission_type,
             MavMissionType::MAV_MISSION_TYPE_MISSION | MavMissionType::MAV_MISSION_TYPE_ALL
         ) {
+            self.downloads.before_change(v.mission());
             v.clear_mission();
         }
         net.send_to(
@@ -510,6 +535,17 @@ impl MissionProtocol {
             &ack(&from, MavMissionResult::MAV_MISSION_ACCEPTED, mission_type),
         );
     }
+}
+
+/// An item outside any transfer of its sender: MISSION_ACK ERROR and a STATUSTEXT, as
+/// PX4 answers (PX4 sends the ACK to its transfer partner; here it goes to the sender,
+/// so an upload in progress from someone else is not disturbed).
+fn refuse_item(from: &Client, text: &str, w: &WireItem, net: &mut Transport) {
+    net.send_to(
+        from,
+        &ack(from, MavMissionResult::MAV_MISSION_ERROR, w.mission_type),
+    );
+    net.send_text_to(from, 4, text);
 }
 
 /// Upload an item whose payload did not parse (a command or frame id the dialect does

@@ -27,7 +27,9 @@
 mod commands;
 mod dispatch;
 mod frame;
+mod inbox;
 mod mission;
+mod mission_download;
 mod modes;
 mod param;
 pub mod probe;
@@ -112,6 +114,14 @@ pub struct LinkStats {
     pub setpoints_dropped: u64,
     /// Peers currently receiving telemetry.
     pub peers: usize,
+    /// Peers forgotten because their socket already had the most it keeps (8).
+    pub peers_replaced: u64,
+    /// Inbound datagrams dropped at a cap (see `inbox`/`transport`): a sender's full
+    /// queue (its oldest), a sender evicted for a new one (its backlog), or too many
+    /// bytes waiting for the simulation thread (the newest).
+    pub rx_dropped: u64,
+    /// Inbound datagrams waiting their turn now (the work budget defers them).
+    pub rx_queued: usize,
 }
 
 /// A status snapshot at a fixed home, for unit tests of the translators.

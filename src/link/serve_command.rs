@@ -36,6 +36,14 @@ impl VehicleLink {
                     let (res, t) = commands::map_result(&r);
                     (res, t.map(str::to_owned), None)
                 }
+                // PX4 refuses any change to HEARTBEAT (`set_message_interval` returns an
+                // error for it): a ground station that stopped or slowed it would declare
+                // the link lost. It stays at 1 Hz on the sim clock.
+                Ok(Action::SetInterval(0, _)) => (
+                    MavResult::MAV_RESULT_DENIED,
+                    Some("HEARTBEAT interval is fixed at 1 Hz".into()),
+                    None,
+                ),
                 Ok(Action::SetInterval(msgid, iv)) => {
                     match (streams::stream_of(msgid), self.streams.get_mut(from.chan)) {
                         (Some(i), Some(t)) => {

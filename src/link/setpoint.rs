@@ -6,6 +6,30 @@ use crate::autopilot::status::VehicleStatus;
 use crate::{Quat, Vec3};
 use mavlink::dialects::common::*;
 
+/// [m] farthest offboard position setpoint accepted from home (the distance the
+/// autopilot accepts a new home at, `home_check`): a setpoint at 1e6 m is a lie or a
+/// units bug, and flying towards it would take the vehicle out of any test area.
+pub const MAX_SETPOINT_DISTANCE_M: f64 = crate::autopilot::home_check::MAX_HOME_DISTANCE_M;
+
+/// `Err(reason)` when a setpoint asks for a position farther than
+/// [`MAX_SETPOINT_DISTANCE_M`] from home.
+pub fn check_range(sp: &Setpoint) -> Result<(), String> {
+    if let Setpoint::Trajectory(TrajectorySetpoint {
+        pos_ned_m: Some(p), ..
+    }) = sp
+    {
+        let d = p.norm();
+        if d > MAX_SETPOINT_DISTANCE_M {
+            return Err(format!(
+                "setpoint dropped: position {:.0} km from home (max {:.0} km)",
+                d * 1e-3,
+                MAX_SETPOINT_DISTANCE_M * 1e-3
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// type_mask bits of SET_POSITION_TARGET_* (bit set = ignore).
 const IGNORE_POS: u16 = 0x7;
 const IGNORE_VEL: u16 = 0x38;

@@ -5,22 +5,43 @@
 //! which calls `send_to` on it from the simulation thread (a full socket buffer drops
 //! the datagram and counts it, it never blocks the sim), and a tokio task that waits for
 //! it to become readable and queues what arrives.
+//!
+//! Limits (see also `inbox`): whole datagrams are read (up to [`MAX_DATAGRAM`] bytes);
+//! at most [`MAX_IN_FLIGHT_BYTES`] received bytes wait for the simulation thread to take
+//! them (newer datagrams are dropped and counted beyond that); at most [`MAX_PEERS`]
+//! peers per socket receive telemetry (a new one replaces the longest-silent, counted).
+//! A peer is never forgotten for being silent: like PX4, telemetry keeps going to the
+//! last addresses heard from, so a listen-only client keeps receiving it.
 
 use std::net::{SocketAddr, UdpSocket};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{mpsc, Arc, OnceLock};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use mavlink::dialects::common::MavMessage;
 
+use super::inbox::{Inbox, InboxStats};
 use super::LinkSpec;
 use super::{frame, telemetry};
 
-/// A peer that has not spoken for this long stops receiving telemetry (MAVSDK forgets
-/// us after the same silence). Wall clock: this is about sockets, not the simulation.
-const PEER_TIMEOUT: Duration = Duration::from_secs(10);
 /// At most this many peers per socket; the longest-silent one is replaced.
-const MAX_PEERS: usize = 8;
+pub const MAX_PEERS: usize = 8;
+/// [bytes] the largest UDP payload over IPv4 (65,535 − 8 UDP − 20 IP header bytes).
+pub const MAX_DATAGRAM: usize = 65_507;
+/// [bytes] received but not yet taken by the simulation thread, at most.
+pub const MAX_IN_FLIGHT_BYTES: usize = 4 * 1024 * 1024;
+
+/// Queue `d` for the simulation thread unless [`MAX_IN_FLIGHT_BYTES`] are already
+/// waiting (then it is dropped and counted). False when the link is gone.
+fn enqueue(tx: &mpsc::Sender<Datagram>, waker: &Waker, d: Datagram) -> bool {
+    let n = d.bytes.len();
+    if waker.in_flight.load(Ordering::Acquire) + n > MAX_IN_FLIGHT_BYTES {
+        waker.dropped.fetch_add(1, Ordering::Relaxed);
+        return true;
+    }
+    waker.in_flight.fetch_add(n, Ordering::AcqRel);
+    tx.send(d).is_ok()
+}
 
 /// Start the task that receives datagrams on `socket` and queues them for `poll`.
 ///
@@ -36,7 +57,7 @@ fn spawn_receiver(
 ) -> std::io::Result<tokio::task::JoinHandle<()>> {
     let fd = tokio::io::unix::AsyncFd::with_interest(socket, tokio::io::Interest::READABLE)?;
     Ok(rt.spawn(async move {
-        let mut buf = vec![0u8; 2048];
+        let mut buf = vec![0u8; MAX_DATAGRAM];
         loop {
             let Ok(mut guard) = fd.readable().await else {
                 return;
@@ -50,7 +71,7 @@ fn spawn_receiver(
                             at: Instant::now(),
                             bytes: buf[..n].to_vec(),
                         };
-                        if tx.send(d).is_err() {
+                        if !enqueue(&tx, &waker, d) {
                             return; // the link is gone
                         }
                     }
@@ -76,7 +97,7 @@ fn spawn_receiver(
 ) -> std::io::Result<tokio::task::JoinHandle<()>> {
     let recv = tokio::net::UdpSocket::from_std(socket.try_clone()?)?;
     Ok(rt.spawn(async move {
-        let mut buf = vec![0u8; 2048];
+        let mut buf = vec![0u8; MAX_DATAGRAM];
         loop {
             match recv.recv_from(&mut buf).await {
                 Ok((n, from)) => {
@@ -86,12 +107,12 @@ fn spawn_receiver(
                         at: Instant::now(),
                         bytes: buf[..n].to_vec(),
                     };
-                    if tx.send(d).is_err() {
+                    if !enqueue(&tx, &waker, d) {
                         return;
                     }
                     wake(&waker);
                 }
-                Err(_) => tokio::time::sleep(Duration::from_millis(10)).await,
+                Err(_) => tokio::time::sleep(std::time::Duration::from_millis(10)).await,
             }
         }
     }))
@@ -105,15 +126,22 @@ fn spawn_receiver(
 struct WakerState {
     pending: AtomicBool,
     thread: OnceLock<std::thread::Thread>,
+    /// [bytes] queued by the receive tasks and not yet taken by the simulation thread.
+    in_flight: AtomicUsize,
+    /// Datagrams dropped because [`MAX_IN_FLIGHT_BYTES`] were waiting.
+    dropped: AtomicU64,
 }
 
 type Waker = Arc<WakerState>;
 
-/// Call after queuing datagrams: flag them, then unpark the simulation thread.
+/// Call after queuing datagrams: flag them, then unpark the simulation thread — once
+/// per flag raise, so a flood does not wake it thousands of times a second (it drains
+/// everything queued when it lowers the flag, see [`Transport::has_pending`]).
 fn wake(waker: &Waker) {
-    waker.pending.store(true, Ordering::Release);
-    if let Some(t) = waker.thread.get() {
-        t.unpark();
+    if !waker.pending.swap(true, Ordering::AcqRel) {
+        if let Some(t) = waker.thread.get() {
+            t.unpark();
+        }
     }
 }
 
@@ -164,6 +192,8 @@ impl Channel {
 pub struct TxStats {
     pub sent: u64,
     pub send_dropped: u64,
+    /// Peers forgotten because a socket had [`MAX_PEERS`] already.
+    pub peers_replaced: u64,
 }
 
 /// The sockets of one vehicle.
@@ -171,8 +201,8 @@ pub struct Transport {
     pub sysid: u8,
     pub channels: Vec<Channel>,
     rx: mpsc::Receiver<Datagram>,
-    /// A datagram taken off `rx` by [`Transport::has_pending`], handed out next.
-    peeked: Option<Datagram>,
+    /// Datagrams taken off `rx`, waiting their turn (per-sender queues, work budget).
+    inbox: Inbox,
     waker: Waker,
     tasks: Vec<tokio::task::JoinHandle<()>>,
     pub stats: TxStats,
@@ -236,7 +266,7 @@ impl Transport {
             sysid,
             channels,
             rx,
-            peeked: None,
+            inbox: Inbox::default(),
             waker,
             tasks,
             stats: TxStats::default(),
@@ -249,20 +279,51 @@ impl Transport {
         self.channels.get(chan)?.socket.local_addr().ok()
     }
 
-    /// Next queued datagram, if any; never blocks.
-    pub fn try_recv(&mut self) -> Option<Datagram> {
-        self.peeked.take().or_else(|| self.rx.try_recv().ok())
+    /// Move everything the receive tasks queued into the inbox.
+    fn drain_rx(&mut self) {
+        while let Ok(d) = self.rx.try_recv() {
+            self.waker
+                .in_flight
+                .fetch_sub(d.bytes.len(), Ordering::AcqRel);
+            self.inbox.push(d);
+        }
+    }
+
+    /// The next datagram to handle at simulated time `now_us` [µs], if any and if the
+    /// inbound work budget allows (see `inbox`); never blocks. After handling it, the
+    /// caller charges its frames beyond the first with [`Transport::charge`].
+    pub fn next_datagram(&mut self, now_us: u64) -> Option<Datagram> {
+        if self.waker.pending.swap(false, Ordering::AcqRel) {
+            self.drain_rx();
+        }
+        self.inbox.pop(now_us)
+    }
+
+    /// Charge `frames` more inbound frames to the work budget.
+    pub fn charge(&mut self, frames: u64) {
+        self.inbox.charge(frames);
     }
 
     /// True when a datagram is queued; never blocks. Cheap (one atomic load) while
-    /// nothing has arrived. A caller that gets `true` must drain with
-    /// [`Transport::try_recv`] until `None` (as `poll` does): the flag is cleared here.
+    /// nothing has arrived. Lowering the flag moves every queued datagram into the inbox
+    /// first, so a datagram that arrives later raises it (and wakes the owner) again.
     pub fn has_pending(&mut self) -> bool {
-        if self.peeked.is_none() && self.waker.pending.load(Ordering::Acquire) {
-            self.waker.pending.store(false, Ordering::Relaxed);
-            self.peeked = self.rx.try_recv().ok();
+        if self.waker.pending.load(Ordering::Acquire) {
+            self.waker.pending.store(false, Ordering::Release);
+            self.drain_rx();
         }
-        self.peeked.is_some()
+        !self.inbox.is_empty()
+    }
+
+    /// Datagrams waiting in the inbox.
+    pub fn rx_queued(&self) -> usize {
+        self.inbox.len()
+    }
+
+    /// Inbound drops and queue depth: the inbox's counters, plus datagrams dropped
+    /// before reaching it.
+    pub fn rx_stats(&self) -> (InboxStats, u64) {
+        (self.inbox.stats, self.waker.dropped.load(Ordering::Relaxed))
     }
 
     /// Unpark `thread` whenever a datagram is queued from now on (the first call wins).
@@ -285,20 +346,13 @@ impl Transport {
         if c.peers.len() >= MAX_PEERS {
             if let Some((i, _)) = c.peers.iter().enumerate().min_by_key(|(_, p)| p.last_heard) {
                 c.peers.swap_remove(i);
+                self.stats.peers_replaced += 1;
             }
         }
         c.peers.push(Peer {
             addr,
             last_heard: at,
         });
-    }
-
-    /// Forget peers silent for longer than [`PEER_TIMEOUT`].
-    pub fn expire_peers(&mut self, now: Instant) {
-        for c in &mut self.channels {
-            c.peers
-                .retain(|p| now.saturating_duration_since(p.last_heard) < PEER_TIMEOUT);
-        }
     }
 
     /// Number of peers currently receiving telemetry, over all channels.
@@ -406,6 +460,7 @@ impl Transport {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::time::Duration;
 
     #[test]
     fn a_queued_datagram_flags_pending_and_unparks_the_owner() {
@@ -436,7 +491,7 @@ mod tests {
         let end = Instant::now() + Duration::from_secs(10);
         while got.len() < 2 {
             assert!(Instant::now() < end, "datagrams lost: {got:?}");
-            match t.try_recv() {
+            match t.next_datagram(0) {
                 Some(d) => got.push(d.bytes),
                 None => std::thread::park_timeout(Duration::from_millis(10)),
             }
@@ -446,6 +501,6 @@ mod tests {
             vec![b"one".to_vec(), b"two".to_vec()],
             "in order, none lost"
         );
-        assert!(t.try_recv().is_none());
+        assert!(t.next_datagram(0).is_none());
     }
 }

@@ -30,8 +30,9 @@ pub struct VehicleLink {
     pub(super) stats: LinkStats,
     /// (seq, total, state) of the last MISSION_CURRENT sent on change.
     pub(super) last_mission_current: Option<(u16, u16, u8)>,
-    pub(super) last_expire_us: u64,
     pub(super) warned_setpoint: bool,
+    /// A too-far setpoint was refused and reported; reset by the next accepted one.
+    pub(super) warned_far_setpoint: bool,
     /// Wall-clock arrival time of the datagram being handled (retransmission window).
     pub(super) rx_at: Instant,
 }
@@ -64,8 +65,8 @@ impl VehicleLink {
             },
             stats: LinkStats::default(),
             last_mission_current: None,
-            last_expire_us: 0,
             warned_setpoint: false,
+            warned_far_setpoint: false,
             rx_at: Instant::now(),
         })
     }
@@ -92,10 +93,14 @@ impl VehicleLink {
 
     /// Counters.
     pub fn stats(&self) -> LinkStats {
+        let (inbox, dropped_in_flight) = self.net.rx_stats();
         LinkStats {
             msgs_out: self.net.stats.sent,
             send_dropped: self.net.stats.send_dropped,
             peers: self.net.peer_count(),
+            peers_replaced: self.net.stats.peers_replaced,
+            rx_dropped: inbox.dropped_queue_full + inbox.dropped_evicted + dropped_in_flight,
+            rx_queued: self.net.rx_queued(),
             ..self.stats
         }
     }
@@ -104,10 +109,15 @@ impl VehicleLink {
     /// message (answers go out in this call), run protocol timeouts, then send the
     /// events and the telemetry due now.
     pub fn poll(&mut self, now_us: u64, vehicle: &mut impl VehicleApi) {
-        while let Some(d) = self.net.try_recv() {
+        // Bounded: the inbox hands out datagrams only while the inbound work budget
+        // lasts (fair per sender); the rest wait for the next poll.
+        while let Some(d) = self.net.next_datagram(now_us) {
+            let mut frames = 0u64;
             for_each(&d.bytes, |dec| {
+                frames += 1;
                 self.on_frame(dec, d.chan, d.from, d.at, now_us, vehicle)
             });
+            self.net.charge(frames.saturating_sub(1));
         }
         self.mission.tick(now_us, &mut self.net);
         self.params.tick(&mut self.net, vehicle.params());
@@ -115,10 +125,6 @@ impl VehicleLink {
             self.on_event(e, vehicle, now_us);
         }
         self.mission_current_on_change(vehicle);
-        if now_us >= self.last_expire_us + 1_000_000 {
-            self.last_expire_us = now_us;
-            self.net.expire_peers(Instant::now());
-        }
         self.send_streams(now_us, vehicle);
     }
 

@@ -9,6 +9,8 @@ use crate::autopilot::status::{Event, MissionState};
 
 /// MAV_SEVERITY_INFO.
 const INFO: u8 = 6;
+/// MAV_SEVERITY_WARNING.
+const WARNING: u8 = 4;
 
 impl Navigator {
     /// Send MISSION_ITEM_REACHED for the current item (once per visit). A NAV item first
@@ -250,6 +252,14 @@ impl Navigator {
                         }),
                         _ => None,
                     }
+                };
+                let p = match p.map(|p| (p, crate::autopilot::home_check::check_home(&p, &c.geo))) {
+                    Some((_, Err(why))) => {
+                        self.text(WARNING, format!("DO_SET_HOME: {why}"));
+                        None
+                    }
+                    Some((p, Ok(()))) => Some(p),
+                    None => None,
                 };
                 if let Some(p) = p {
                     self.pending.push(Event::HomeChanged(p));
