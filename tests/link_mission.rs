@@ -409,9 +409,10 @@ fn silent_client_is_rerequested_then_cancelled_on_the_sim_clock() {
     );
     assert_eq!(texts(&rx).len(), 1);
     assert_eq!(h.veh.mission, stored);
-    // A late item is ignored.
+    // A late item changes nothing and is answered as PX4 does (issue 14: a clear answer).
     let rx = h.exchange(0, &wp(1, 45.0));
-    assert!(mission_acks(&rx).is_empty());
+    assert_eq!(mission_acks(&rx), vec![MavMissionResult::MAV_MISSION_ERROR]);
+    assert_eq!(texts(&rx), vec!["IGN MISSION_ITEM: No transfer"]);
     assert_eq!(h.veh.mission, stored);
 }
 
@@ -550,8 +551,10 @@ fn a_resent_last_item_gets_the_final_ack_again() {
         vec![MavMissionResult::MAV_MISSION_ACCEPTED]
     );
     assert_eq!(h.veh.replace_calls, 1, "not stored twice");
-    // Another client resending the same seq gets nothing.
+    // Another client resending the same seq is not given the first client's answer: it
+    // never started a transfer (issue 14: answered ERROR, nothing stored).
     let b = h.add_gcs(245, 190);
     let rx = h.exchange(b, &items[2]);
-    assert!(mission_acks(&rx).is_empty());
+    assert_eq!(mission_acks(&rx), vec![MavMissionResult::MAV_MISSION_ERROR]);
+    assert_eq!(h.veh.replace_calls, 1);
 }

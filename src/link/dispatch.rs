@@ -167,10 +167,15 @@ impl VehicleLink {
                 self.mission
                     .on_request(from, m.seq, true, m.mission_type, now_us, &mut self.net, v)
             }
-            MavMessage::MISSION_REQUEST(m) => {
-                self.mission
-                    .on_request(from, m.seq, false, m.mission_type, now_us, &mut self.net, v)
-            }
+            MavMessage::MISSION_REQUEST(m) => self.mission.on_request(
+                from,
+                m.seq,
+                false,
+                m.mission_type,
+                now_us,
+                &mut self.net,
+                v,
+            ),
             MavMessage::MISSION_ACK(_) => self.mission.on_ack(&from),
             MavMessage::MISSION_CLEAR_ALL(m) => {
                 self.mission

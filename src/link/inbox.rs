@@ -135,7 +135,12 @@ impl Inbox {
     }
 
     fn evict_longest(&mut self) {
-        let Some((k, _)) = self.senders.iter().enumerate().max_by_key(|(_, s)| s.q.len()) else {
+        let Some((k, _)) = self
+            .senders
+            .iter()
+            .enumerate()
+            .max_by_key(|(_, s)| s.q.len())
+        else {
             return;
         };
         let s = self.senders.remove(k);
@@ -277,7 +282,10 @@ mod tests {
         while ib.pop(0).is_some() {
             handled += 1;
         }
-        assert_eq!(handled, BURST_FRAMES, "a burst, then nothing at the same instant");
+        assert_eq!(
+            handled, BURST_FRAMES,
+            "a burst, then nothing at the same instant"
+        );
         // 10 ms of simulated time: 200 more frames.
         let mut more = 0;
         while ib.pop(10_000).is_some() {

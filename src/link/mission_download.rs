@@ -43,7 +43,12 @@ impl Downloads {
     pub fn start(&mut self, client: Client, now_us: u64) {
         self.end(&client);
         if self.active.len() >= MAX_DOWNLOADS {
-            if let Some((k, _)) = self.active.iter().enumerate().min_by_key(|(_, d)| d.last_us) {
+            if let Some((k, _)) = self
+                .active
+                .iter()
+                .enumerate()
+                .min_by_key(|(_, d)| d.last_us)
+            {
                 self.active.swap_remove(k);
             }
         }
@@ -143,7 +148,11 @@ mod tests {
         assert_eq!(d.items(&a, 2, &new)[5].alt_m, Some(10.0));
         assert_eq!(d.items(&b, 2, &new).len(), 300, "no download: live");
         d.start(a, 3);
-        assert_eq!(d.items(&a, 3, &new).len(), 300, "a new list sees the new mission");
+        assert_eq!(
+            d.items(&a, 3, &new).len(),
+            300,
+            "a new list sees the new mission"
+        );
         d.end(&a);
         assert_eq!(d.len(), 0);
     }
