@@ -384,21 +384,21 @@ fn a_flood_is_bounded_per_tick_and_a_quiet_client_is_still_served() {
             .any(|(_, a)| a.command == MavCmd::MAV_CMD_GET_HOME_POSITION),
         "the quiet client waited behind the flood"
     );
-    // Sustained: 20 frames per ms of simulated time.
+    // Sustained: 5,000 frames per simulated second, 50 in 10 ms.
     let before = h.link.stats().msgs_in;
     for _ in 0..10 {
         h.now_us += 1_000;
         h.link.poll(h.now_us, &mut h.veh);
     }
     let handled = h.link.stats().msgs_in - before;
-    assert!(handled <= 200, "10 ms handled {handled} frames");
+    assert!(handled <= 50, "10 ms handled {handled} frames");
 }
 
 #[test]
 fn a_full_sender_queue_drops_its_oldest_and_counts_them() {
     let mut h = Harness::udpin(1);
-    // 600 frames at one instant: 500 handled, the rest wait; a further 200 from the same
-    // sender overflow its queue (64).
+    // 300 datagrams from one sender before the link looks: its queue (64) keeps the
+    // newest, the rest are dropped and counted.
     let burst: Vec<u8> = {
         let mut one = Vec::new();
         let hdr = MavHeader {

@@ -30,7 +30,7 @@ use std::net::SocketAddr;
 use super::transport::Datagram;
 
 /// Frames handled per simulated second at most (sustained).
-pub const FRAMES_PER_SIM_S: u64 = 20_000;
+pub const FRAMES_PER_SIM_S: u64 = 5_000;
 /// Frames that may be handled at once after a quiet spell.
 pub const BURST_FRAMES: i64 = 500;
 /// Datagrams queued per sender at most (the oldest is dropped beyond).
@@ -286,15 +286,16 @@ mod tests {
             handled, BURST_FRAMES,
             "a burst, then nothing at the same instant"
         );
-        // 10 ms of simulated time: 200 more frames.
+        // 10 ms of simulated time: 1 % of the per-second budget.
+        let r = (FRAMES_PER_SIM_S / 100) as i64;
         let mut more = 0;
         while ib.pop(10_000).is_some() {
             more += 1;
         }
-        assert_eq!(more, 200);
+        assert_eq!(more, r);
         // A datagram of many frames is charged for all of them: debt first.
-        ib.charge(400);
-        assert!(ib.pop(20_000).is_none(), "200 earned, 400 owed");
+        ib.charge(2 * r as u64);
+        assert!(ib.pop(20_000).is_none(), "r earned, 2r owed");
         assert!(ib.pop(30_000).is_none(), "debt repaid, nothing earned yet");
         assert!(ib.pop(40_000).is_some());
     }
