@@ -250,12 +250,12 @@ fn absurd_homes_are_refused_with_a_reason() {
         lon_deg: 0.0,
         alt_amsl_m: 0.0,
     };
-    assert!(refuse(&mut v, null_island).contains("km from the vehicle"));
+    assert!(refuse(&mut v, null_island).contains("km away"));
     let too_high = GeoPoint {
         alt_amsl_m: 3.0e6,
         ..home
     };
-    assert!(refuse(&mut v, too_high).contains("representable"));
+    assert!(refuse(&mut v, too_high).contains("out of range"));
     let far = GeoPoint {
         lat_deg: home.lat_deg + 0.6,
         ..home
@@ -537,7 +537,7 @@ fn a_lying_client_setpoints_at_1e6_m_are_dropped_with_a_reason() {
     let rx = h.exchange(0, &local(1.0e6));
     assert_eq!(
         texts(&rx),
-        vec!["setpoint dropped: position 1000 km from home (max 50 km)"]
+        vec!["Setpoint refused: 1000 km from home (max 50 km)"]
     );
     let rx = h.exchange(0, &local(1.0e6));
     assert!(texts(&rx).is_empty(), "reported once per run of refusals");

@@ -27,14 +27,14 @@ pub fn check_home(home: &GeoPoint, vehicle: &GeoPoint) -> Result<(), String> {
     }
     if !(ALT_RANGE_M.0..=ALT_RANGE_M.1).contains(&home.alt_amsl_m) {
         return Err(format!(
-            "Home refused: altitude {} m outside the representable range",
+            "Home refused: altitude {:.0} m out of range",
             home.alt_amsl_m
         ));
     }
     let d = LocalFrame::new(*vehicle).to_ned(home).norm();
     if !(d <= MAX_HOME_DISTANCE_M) {
         return Err(format!(
-            "Home refused: {:.0} km from the vehicle (max {:.0} km)",
+            "Home refused: {:.0} km away (max {:.0} km)",
             d * 1e-3,
             MAX_HOME_DISTANCE_M * 1e-3
         ));
@@ -69,11 +69,11 @@ mod tests {
     #[test]
     fn null_island_far_and_unrepresentable_homes_are_refused() {
         let e = check_home(&at(0.0, 0.0, 0.0), &HERE).unwrap_err();
-        assert!(e.contains("km from the vehicle"), "{e}");
+        assert_eq!(e, "Home refused: 5192 km away (max 50 km)");
         // 0.5° of latitude is ~55.6 km.
         assert!(check_home(&at(47.9, 8.545594, 488.0), &HERE).is_err());
         let e = check_home(&at(HERE.lat_deg, HERE.lon_deg, 3.0e6), &HERE).unwrap_err();
-        assert!(e.contains("representable"), "{e}");
+        assert_eq!(e, "Home refused: altitude 3000000 m out of range");
         assert!(check_home(&at(HERE.lat_deg, HERE.lon_deg, 60_000.0), &HERE).is_err());
         assert!(check_home(&at(91.0, 0.0, 0.0), &HERE).is_err());
         assert!(check_home(&at(f64::NAN, 0.0, 0.0), &HERE).is_err());

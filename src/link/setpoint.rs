@@ -21,7 +21,7 @@ pub fn check_range(sp: &Setpoint) -> Result<(), String> {
         let d = p.norm();
         if d > MAX_SETPOINT_DISTANCE_M {
             return Err(format!(
-                "setpoint dropped: position {:.0} km from home (max {:.0} km)",
+                "Setpoint refused: {:.0} km from home (max {:.0} km)",
                 d * 1e-3,
                 MAX_SETPOINT_DISTANCE_M * 1e-3
             ));
