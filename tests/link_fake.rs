@@ -507,6 +507,16 @@ pub fn texts(rx: &[Rx]) -> Vec<String> {
     out
 }
 
+/// The MISSION_ACK results in `rx`.
+pub fn mission_acks(rx: &[Rx]) -> Vec<MavMissionResult> {
+    rx.iter()
+        .filter_map(|r| match &r.msg {
+            MavMessage::MISSION_ACK(m) => Some(m.mavtype),
+            _ => None,
+        })
+        .collect()
+}
+
 pub fn count(rx: &[Rx], msgid: u32) -> usize {
     use mavlink::Message;
     rx.iter().filter(|r| r.msg.message_id() == msgid).count()

@@ -50,15 +50,6 @@ fn wp(seq: u16, lat_deg: f64) -> MavMessage {
     })
 }
 
-fn mission_acks(rx: &[Rx]) -> Vec<MavMissionResult> {
-    rx.iter()
-        .filter_map(|r| match &r.msg {
-            MavMessage::MISSION_ACK(m) => Some(m.mavtype),
-            _ => None,
-        })
-        .collect()
-}
-
 /// Upload `lats.len()` waypoints from GCS `g`, 1 ms of sim time per exchange (the
 /// inbound budget refills with simulated time). Returns the final answer.
 fn upload(h: &mut Harness, g: usize, lats: &[f64]) -> Vec<MavMissionResult> {
@@ -449,7 +440,7 @@ fn a_lying_client_param_set_to_type_extremes_changes_nothing() {
         ("MIS_TAKEOFF_ALT", f32::MIN, real),
         ("MIS_TAKEOFF_ALT", f32::INFINITY, real),
         ("MIS_TAKEOFF_ALT", f32::NAN, real),
-        ("MIS_TAKEOFF_ALT", f32::MIN_POSITIVE * -1.0, real),
+        ("MIS_TAKEOFF_ALT", -f32::MIN_POSITIVE, real),
         ("SYS_FAILURE_EN", f32::from_bits(i32::MAX as u32), int),
         ("SYS_FAILURE_EN", f32::from_bits(i32::MIN as u32), int),
         ("SYS_FAILURE_EN", f32::from_bits(u32::MAX), int),

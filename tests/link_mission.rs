@@ -72,15 +72,6 @@ fn requests(rx: &[Rx]) -> Vec<u16> {
         .collect()
 }
 
-fn mission_acks(rx: &[Rx]) -> Vec<MavMissionResult> {
-    rx.iter()
-        .filter_map(|r| match &r.msg {
-            MavMessage::MISSION_ACK(m) => Some(m.mavtype),
-            _ => None,
-        })
-        .collect()
-}
-
 /// Upload `items` from GCS `g` answering each request in turn; returns the final ack.
 fn upload(h: &mut Harness, g: usize, items: &[MavMessage]) -> Vec<Rx> {
     let mut rx = h.exchange(g, &count_msg(items.len() as u16, MISSION));

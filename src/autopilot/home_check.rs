@@ -32,7 +32,7 @@ pub fn check_home(home: &GeoPoint, vehicle: &GeoPoint) -> Result<(), String> {
         ));
     }
     let d = LocalFrame::new(*vehicle).to_ned(home).norm();
-    if !(d <= MAX_HOME_DISTANCE_M) {
+    if d.is_nan() || d > MAX_HOME_DISTANCE_M {
         return Err(format!(
             "Home refused: {:.0} km away (max {:.0} km)",
             d * 1e-3,
