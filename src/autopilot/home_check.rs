@@ -69,7 +69,8 @@ mod tests {
     #[test]
     fn null_island_far_and_unrepresentable_homes_are_refused() {
         let e = check_home(&at(0.0, 0.0, 0.0), &HERE).unwrap_err();
-        assert_eq!(e, "Home refused: 5192 km away (max 50 km)");
+        // The straight-line (chord) distance from Zurich to 0°N 0°E.
+        assert_eq!(e, "Home refused: 5163 km away (max 50 km)");
         // 0.5° of latitude is ~55.6 km.
         assert!(check_home(&at(47.9, 8.545594, 488.0), &HERE).is_err());
         let e = check_home(&at(HERE.lat_deg, HERE.lon_deg, 3.0e6), &HERE).unwrap_err();
