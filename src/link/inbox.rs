@@ -299,4 +299,57 @@ mod tests {
         assert!(ib.pop(30_000).is_none(), "debt repaid, nothing earned yet");
         assert!(ib.pop(40_000).is_some());
     }
+
+    #[test]
+    fn random_traffic_keeps_every_cap_and_the_counts_add_up() {
+        // Seeded xorshift: up to 40 senders, random sizes, pushes and pops at advancing times.
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let mut rnd = |n: u64| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x % n
+        };
+        let mut ib = Inbox::default();
+        let (mut pushed, mut popped, mut now) = (0u64, 0u64, 0u64);
+        for step in 0..50_000 {
+            // First 20 senders (queues fill up), then 40 (more than MAX_SENDERS).
+            let senders = if step < 25_000 { 20 } else { 40 };
+            if rnd(3) > 0 {
+                let len = if rnd(50) == 0 {
+                    60_000
+                } else {
+                    1 + rnd(300) as usize
+                };
+                ib.push(dg(1000 + rnd(senders) as u16, 0, len));
+                pushed += 1;
+            } else {
+                now += rnd(400);
+                while ib.pop(now).is_some() {
+                    popped += 1;
+                    if rnd(10) == 0 {
+                        ib.charge(rnd(30));
+                    }
+                }
+            }
+            assert!(ib.senders.len() <= MAX_SENDERS);
+            for s in &ib.senders {
+                assert!(!s.q.is_empty() && s.q.len() <= PEER_QUEUE_DATAGRAMS);
+                assert!(s.bytes <= PEER_QUEUE_BYTES || s.q.len() == 1);
+                assert_eq!(s.bytes, s.q.iter().map(|d| d.bytes.len()).sum::<usize>());
+            }
+            assert_eq!(
+                ib.queued,
+                ib.senders.iter().map(|s| s.q.len()).sum::<usize>()
+            );
+            assert!(ib.tokens <= BURST_FRAMES);
+            let dropped = ib.stats.dropped_queue_full + ib.stats.dropped_evicted;
+            assert_eq!(pushed, popped + dropped + ib.queued as u64);
+        }
+        let s = ib.stats;
+        assert!(
+            popped > 0 && s.dropped_evicted > 0 && s.dropped_queue_full > 0,
+            "{popped} {s:?}"
+        );
+    }
 }

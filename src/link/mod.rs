@@ -27,6 +27,8 @@
 mod commands;
 mod dispatch;
 mod frame;
+#[cfg(test)]
+mod frame_fuzz;
 mod inbox;
 mod mission;
 mod mission_download;
