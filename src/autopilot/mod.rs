@@ -14,6 +14,7 @@ pub mod control;
 pub mod estimate;
 pub mod estimator;
 pub mod failsafe;
+pub mod home_check;
 pub mod mission;
 pub mod navigator;
 pub mod params;
