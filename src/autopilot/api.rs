@@ -31,4 +31,7 @@ pub trait VehicleApi {
     fn status(&self) -> &VehicleStatus;
     /// Take the events raised since the last call, oldest first.
     fn take_events(&mut self) -> Vec<Event>;
+    /// A HEARTBEAT from a ground station (MAV_TYPE_GCS, any link) arrived at `now_us`
+    /// [µs sim time]; the datalink-loss failsafe times out on these.
+    fn gcs_heartbeat(&mut self, _now_us: u64) {}
 }

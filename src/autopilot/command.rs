@@ -64,6 +64,9 @@ pub enum Command {
     Hold,
     /// Make mission item `seq` the current one.
     SetMissionCurrent(u16),
+    /// MAV_CMD_DO_FLIGHTTERMINATION: `on` = terminate now (motors off, latched until
+    /// reboot); `!on` cannot undo a termination.
+    FlightTermination { on: bool },
 }
 
 /// The answer to one [`Command`] (maps onto MAV_RESULT).

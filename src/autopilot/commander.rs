@@ -92,7 +92,7 @@ pub const PARAMS: &[ParamDef] = &[
         max: 3.0,
         unit: "",
         description:
-            "Action at critical battery: 0 warning, 2 land, 3 return (emergency always lands)",
+            "Battery failsafe: 0 warning, 2 land, 3 return at critical then land at emergency (1 = return at both, PX4's legacy value)",
     },
 ];
 

@@ -52,6 +52,8 @@ pub enum SystemState {
     Standby,
     Active,
     Critical,
+    /// Emergency battery level in flight (MAV_STATE_EMERGENCY).
+    Emergency,
     /// Flight termination is active (MAV_STATE_FLIGHT_TERMINATION).
     FlightTermination,
 }
@@ -106,6 +108,9 @@ pub struct VehicleStatus {
     /// Normalised motor commands 0..1 as sent to the ESCs.
     pub motor_cmd: [f64; 4],
     pub battery: BatteryReport,
+    /// The battery failsafe's level (BAT_LOW_THR / BAT_CRIT_THR / BAT_EMERGEN_THR):
+    /// BATTERY_STATUS.charge_state.
+    pub battery_level: crate::autopilot::commander::BatteryLevel,
     /// Current mission item (index in the stored mission) and the item count.
     pub mission_current: u16,
     pub mission_count: u16,

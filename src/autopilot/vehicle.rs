@@ -7,6 +7,7 @@ use crate::autopilot::command::{Command, CommandResult, GeoPoint, Setpoint};
 use crate::autopilot::commander::{self, CommanderParams, CommanderState};
 use crate::autopilot::control::{Controller, FlightTask, StickMode};
 use crate::autopilot::estimator::Estimator;
+use crate::autopilot::failsafe::{FailsafeParams, FailsafeState};
 use crate::autopilot::mission::{self, ItemError, MissionItem};
 use crate::autopilot::navigator::{NavMode, Navigator};
 use crate::autopilot::params::{ParamError, ParamStore};
@@ -84,6 +85,8 @@ pub struct Autopilot {
     battery_level: commander::BatteryLevel,
     /// The commander's parameters (re-read when the store changes).
     cp: CommanderParams,
+    /// The failsafe monitors (src/autopilot/failsafe/).
+    fs: FailsafeState,
 }
 
 impl Autopilot {
@@ -91,6 +94,7 @@ impl Autopilot {
     pub fn new(airframe: &Airframe, origin: GeoPoint) -> Self {
         let params = ParamStore::default();
         let cp = CommanderParams::from_store(&params);
+        let fs = FailsafeState::new(&params);
         let controller = Controller::new(airframe, &params);
         let mut navigator = Navigator::new(&params);
         navigator.set_external_land_detector(true);
@@ -121,6 +125,7 @@ impl Autopilot {
             airspeed_m_s: 0.0,
             motor_cmd: [0.0; 4],
             battery,
+            battery_level: commander::BatteryLevel::Ok,
             mission_current: 0,
             mission_count: 0,
             mission_state: MissionState::NoMission,
@@ -158,6 +163,7 @@ impl Autopilot {
             next_nav_us: 0,
             battery_level: commander::BatteryLevel::Ok,
             cp,
+            fs,
         }
     }
 
@@ -178,11 +184,12 @@ impl Autopilot {
             self.controller.apply_params(&self.params);
             self.navigator.apply_params(&self.params);
             self.cp = CommanderParams::from_store(&self.params);
+            self.fs.params = FailsafeParams::from_store(&self.params);
         }
         if self.home.is_none() && self.estimator.estimate().gps_fix {
             self.set_home(self.frame.to_geo(&self.estimator.estimate().pos_ned_m));
         }
-        self.battery_failsafe();
+        self.failsafe_checks();
         self.last_task = self.choose_task();
         self.update_landed();
         let out = self
@@ -214,6 +221,12 @@ impl Autopilot {
             SystemState::FlightTermination
         } else if self.crashed {
             SystemState::Critical
+        } else if self.armed && self.battery_level == commander::BatteryLevel::Emergency {
+            SystemState::Emergency
+        } else if self.armed
+            && (self.fs.active || self.battery_level == commander::BatteryLevel::Critical)
+        {
+            SystemState::Critical
         } else if self.armed {
             SystemState::Active
         } else {
@@ -230,6 +243,7 @@ impl Autopilot {
         s.airspeed_m_s = self.estimator.estimate().vel_ned_m_s.norm();
         s.motor_cmd = self.motor_cmd;
         s.battery = self.battery;
+        s.battery_level = self.battery_level;
         s.load = load;
         self.sync_status();
     }
@@ -295,6 +309,19 @@ impl Autopilot {
     /// Flight termination latched?
     pub fn terminated(&self) -> bool {
         self.terminated
+    }
+
+    /// [µs] simulated time of the current tick.
+    pub(crate) fn now_us(&self) -> u64 {
+        self.now_us
+    }
+
+    pub(crate) fn fs(&self) -> &FailsafeState {
+        &self.fs
+    }
+
+    pub(crate) fn fs_mut(&mut self) -> &mut FailsafeState {
+        &mut self.fs
     }
 
     pub(crate) fn set_terminated(&mut self) {
@@ -494,11 +521,10 @@ impl Autopilot {
                     },
                     _ if self.landed == LandedState::OnGround => FlightTask::Idle,
                     _ => {
-                        self.text(
-                            severity::WARNING,
-                            "Manual control lost: holding position".into(),
-                        );
-                        self.enter_mode(FlightMode::Hold);
+                        self.manual_control_lost(); // failsafe/manual.rs: NAV_RCL_ACT
+                        if self.terminated {
+                            return FlightTask::Idle;
+                        }
                         self.nav_update()
                     }
                 }
@@ -597,7 +623,11 @@ impl Autopilot {
 impl VehicleApi for Autopilot {
     fn command(&mut self, cmd: Command) -> CommandResult {
         let s = self.commander_state();
+        let mode_before = self.mode;
         let result = match cmd {
+            Command::Arm { .. } if self.terminated => {
+                CommandResult::Denied("Arming denied: flight termination active".into())
+            }
             Command::Arm { force } => {
                 let r = commander::check_arm(&s, force);
                 if r == CommandResult::Accepted && !self.armed {
@@ -694,6 +724,7 @@ impl VehicleApi for Autopilot {
                 self.set_home(home);
                 CommandResult::Accepted
             }
+            Command::FlightTermination { on } => self.termination_command(on),
             Command::SetMissionCurrent(seq) => {
                 if usize::from(seq) < self.mission.len() && self.navigator.set_current(seq) {
                     CommandResult::Accepted
@@ -705,13 +736,19 @@ impl VehicleApi for Autopilot {
                 }
             }
         };
+        if result == CommandResult::Accepted && self.mode != mode_before {
+            self.fs.active = false; // the user took over (PX4: clear on mode change)
+        }
         self.sync_status();
         self.refuse(result)
     }
 
     fn setpoint(&mut self, sp: Setpoint, now_us: u64) {
         match sp {
-            Setpoint::Manual(_) => self.manual = Some((sp, now_us)),
+            Setpoint::Manual(_) => {
+                self.manual = Some((sp, now_us));
+                self.on_manual_input(now_us);
+            }
             _ => self.offboard = Some((sp, now_us)),
         }
     }
@@ -758,6 +795,10 @@ impl VehicleApi for Autopilot {
 
     fn take_events(&mut self) -> Vec<Event> {
         std::mem::take(&mut self.events)
+    }
+
+    fn gcs_heartbeat(&mut self, now_us: u64) {
+        self.on_gcs_heartbeat(now_us);
     }
 }
 

@@ -18,6 +18,7 @@ pub mod id {
     pub const DO_SET_MODE: u16 = 176;
     pub const DO_CHANGE_SPEED: u16 = 178;
     pub const DO_SET_HOME: u16 = 179;
+    pub const DO_FLIGHTTERMINATION: u16 = 185;
     pub const DO_REPOSITION: u16 = 192;
     pub const DO_PAUSE_CONTINUE: u16 = 193;
     pub const DO_SET_MISSION_CURRENT: u16 = 224;
@@ -165,6 +166,10 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
             }
         }
         NAV_RETURN_TO_LAUNCH => Command::ReturnToLaunch,
+        // PX4: param1 > 0.5 terminates (> 1.5 is PX4's lockdown test, terminated here too).
+        DO_FLIGHTTERMINATION => Command::FlightTermination {
+            on: required(p[0], "termination param1")? > 0.5,
+        },
         NAV_LOITER_UNLIM => Command::Hold,
         DO_PAUSE_CONTINUE => match required(p[0], "pause param1")? {
             0.0 => Command::Hold,

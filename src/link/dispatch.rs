@@ -202,6 +202,9 @@ impl VehicleLink {
                 self.net.send_to(&from, &MavMessage::TIMESYNC(reply));
             }
             MavMessage::FILE_TRANSFER_PROTOCOL(m) => self.net.send_to(&from, &ftp_nak(&from, &m)),
+            MavMessage::HEARTBEAT(m) if m.mavtype == MavType::MAV_TYPE_GCS => {
+                v.gcs_heartbeat(now_us)
+            }
             MavMessage::MANUAL_CONTROL(m) => v.setpoint(setpoint::manual(&m), now_us),
             MavMessage::RC_CHANNELS_OVERRIDE(m) => {
                 v.setpoint(setpoint::rc_override(&m, &mut self.rc), now_us)

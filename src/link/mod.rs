@@ -150,6 +150,7 @@ pub(crate) fn test_status() -> crate::autopilot::status::VehicleStatus {
             remaining: 1.0,
             cells: 4,
         },
+        battery_level: crate::autopilot::commander::BatteryLevel::Ok,
         mission_current: 0,
         mission_count: 0,
         mission_state: MissionState::NoMission,

@@ -1,6 +1,7 @@
 //! Status → MAVLink telemetry messages, one encoder per message. Pure functions of the
 //! [`VehicleStatus`] snapshot and the simulated time; no allocation.
 
+use crate::autopilot::commander::BatteryLevel;
 use crate::autopilot::status::{FlightMode, LandedState, MissionState, SystemState, VehicleStatus};
 use mavlink::dialects::common::*;
 
@@ -70,6 +71,7 @@ pub fn heartbeat(s: &VehicleStatus) -> MavMessage {
             SystemState::Standby => MavState::MAV_STATE_STANDBY,
             SystemState::Active => MavState::MAV_STATE_ACTIVE,
             SystemState::Critical => MavState::MAV_STATE_CRITICAL,
+            SystemState::Emergency => MavState::MAV_STATE_EMERGENCY,
             SystemState::FlightTermination => MavState::MAV_STATE_FLIGHT_TERMINATION,
         },
         mavlink_version: 3,
@@ -223,12 +225,13 @@ pub fn battery_status(s: &VehicleStatus) -> MavMessage {
         };
         *v = mv.min(65534) as u16;
     }
-    let charge_state = if b.remaining < 0.1 {
-        MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_CRITICAL
-    } else if b.remaining < 0.2 {
-        MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_LOW
-    } else {
-        MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_OK
+    // The battery failsafe's level (BAT_LOW_THR / BAT_CRIT_THR / BAT_EMERGEN_THR), as PX4
+    // maps its battery warning.
+    let charge_state = match s.battery_level {
+        BatteryLevel::Ok => MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_OK,
+        BatteryLevel::Low => MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_LOW,
+        BatteryLevel::Critical => MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_CRITICAL,
+        BatteryLevel::Emergency => MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_EMERGENCY,
     };
     MavMessage::BATTERY_STATUS(BATTERY_STATUS_DATA {
         current_consumed: b.consumed_mah.round() as i32,

@@ -13,4 +13,5 @@ pub mod config;
 pub mod fly;
 pub mod openloop;
 pub mod runner;
+pub mod sim_battery;
 pub mod vehicle;

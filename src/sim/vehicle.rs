@@ -3,6 +3,7 @@
 //! physics step — and optionally its MAVLink link.
 
 use crate::autopilot::command::GeoPoint;
+use crate::autopilot::api::VehicleApi;
 use crate::autopilot::status::BatteryReport;
 use crate::autopilot::vehicle::Autopilot;
 use crate::link::VehicleLink;
@@ -28,6 +29,8 @@ pub struct SimVehicle {
     /// Share (0..1) of its simulation thread's wall time spent stepping, set by the runner
     /// every 0.25 s of wall time; reported as SYS_STATUS load.
     pub load: f64,
+    /// Parameter-store generation last handed to the world (SIM_BAT_*).
+    world_params_generation: Option<u64>,
 }
 
 impl SimVehicle {
@@ -43,6 +46,7 @@ impl SimVehicle {
             next_status_us: 0,
             accel_frd_m_s2: Vec3::zeros(),
             load: 0.0,
+            world_params_generation: None,
         }
     }
 
@@ -73,6 +77,8 @@ impl SimVehicle {
             cells: b.cells,
         };
         let cmd = self.autopilot.update(&sample, battery, now_us, dt_s);
+        self.hand_world_params();
+        self.plant.set_esc_armed(self.autopilot.armed());
         self.plant.step(&cmd, dt_s);
         if let GroundContact::Crashed { impact_m_s } = self.plant.contact() {
             self.autopilot.notify_crash(impact_m_s);
@@ -92,6 +98,18 @@ impl SimVehicle {
         }
         link.poll(now_us, &mut self.autopilot);
         true
+    }
+
+    /// The simulator's parameters (SIM_BAT_DRAIN, SIM_BAT_MIN_PCT) live in the autopilot's
+    /// store so MAVLink can set them; hand them to the world when the store changed.
+    #[inline]
+    fn hand_world_params(&mut self) {
+        let g = self.autopilot.params().generation();
+        if self.world_params_generation != Some(g) {
+            self.world_params_generation = Some(g);
+            self.plant
+                .set_sim_drain(crate::sim::sim_battery::sim_drain(self.autopilot.params()));
+        }
     }
 
     /// Rebuild the status snapshot now (for callers without a link).

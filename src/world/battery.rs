@@ -19,6 +19,19 @@ pub struct BatteryStatus {
     pub cells: u8,
 }
 
+/// PX4 SITL's accelerated battery (its battery simulator, `SIM_BAT_DRAIN` /
+/// `SIM_BAT_MIN_PCT`): instead of counting the charge drawn, the state of charge falls
+/// linearly from full to empty in `drain_s` while the vehicle is armed, never below
+/// `min_soc`, and is back to full whenever it is disarmed. Voltage still follows the
+/// pack's OCV table at that state of charge, with the sag of the current drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimDrain {
+    /// [s] full to empty (SIM_BAT_DRAIN), > 0.
+    pub drain_s: f64,
+    /// Lowest state of charge 0..1 (SIM_BAT_MIN_PCT / 100).
+    pub min_soc: f64,
+}
+
 /// Battery constants (fixed-size table: no allocation in the step).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BatteryConst {
@@ -135,6 +148,30 @@ impl BatteryConst {
         s.voltage_v = (self.cells * ocv_cell - self.r_int_ohm * i_a).max(0.0);
     }
 
+    /// [`Self::draw`] under PX4 SITL's accelerated drain `d`: the state of charge falls by
+    /// `dt / drain_s` while `armed` (floored at `min_soc`), and is full while disarmed.
+    pub fn draw_drained(
+        &self,
+        s: &mut BatteryState,
+        i_a: f64,
+        dt: f64,
+        d: &SimDrain,
+        armed: bool,
+    ) {
+        let soc = if armed {
+            (self.soc(s) - dt / d.drain_s).max(d.min_soc)
+        } else {
+            1.0
+        };
+        // the floor may sit above the present charge (SIM_BAT_MIN_PCT raised in flight)
+        let soc = soc.clamp(0.0, 1.0);
+        s.consumed_mah = (1.0 - soc) / self.inv_capacity;
+        s.current_a = i_a;
+        let (ocv_cell, seg) = self.ocv_per_cell_v_from(soc, s.ocv_segment);
+        s.ocv_segment = seg;
+        s.voltage_v = (self.cells * ocv_cell - self.r_int_ohm * i_a).max(0.0);
+    }
+
     /// Status report.
     pub fn status(&self, s: &BatteryState) -> BatteryStatus {
         BatteryStatus {
@@ -161,6 +198,31 @@ mod tests {
         let expect = c.ocv_v(&s) - 0.02 * 10.0;
         assert!((s.voltage_v - expect).abs() < 1e-12);
         assert!((c.status(&s).remaining - (1.0 - 100.0 / a.battery.capacity_mah)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sim_drain_is_linear_while_armed_floored_and_full_when_disarmed() {
+        let a = Airframe::x650();
+        let c = BatteryConst::new(&a);
+        let mut s = BatteryState::default();
+        let d = SimDrain {
+            drain_s: 100.0,
+            min_soc: 0.5,
+        };
+        for _ in 0..10_000 {
+            c.draw_drained(&mut s, 20.0, 0.001, &d, true); // 10 s at 20 A
+        }
+        let st = c.status(&s);
+        assert!((st.remaining - 0.9).abs() < 1e-9, "{}", st.remaining);
+        assert!((st.consumed_mah - 0.1 * a.battery.capacity_mah).abs() < 1e-6);
+        let expect = c.ocv_v(&s) - c.r_int_ohm * 20.0;
+        assert!((s.voltage_v - expect).abs() < 1e-12);
+        for _ in 0..100 {
+            c.draw_drained(&mut s, 20.0, 1.0, &d, true);
+        }
+        assert_eq!(c.status(&s).remaining, 0.5, "floored at SIM_BAT_MIN_PCT");
+        c.draw_drained(&mut s, 0.5, 0.001, &d, false);
+        assert_eq!(c.status(&s).remaining, 1.0, "disarmed: full again");
     }
 
     #[test]

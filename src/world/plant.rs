@@ -7,7 +7,7 @@
 //! Euler terms are evaluated at every RK4 stage. Nothing here allocates.
 
 use super::airframe::Airframe;
-use super::battery::{BatteryConst, BatteryState};
+use super::battery::{BatteryConst, BatteryState, SimDrain};
 use super::environment::{air_density_kg_m3, Wind};
 use super::motor::{MotorConst, MotorState};
 use super::rigid_body::{rk4_step_at, rot_matrix, BodyConst, BodyLoad};
@@ -71,6 +71,11 @@ pub struct Plant {
     wrench: RotorWrench,
     accel_ned: Vec3,
     time_s: f64,
+    /// PX4 SITL's accelerated battery drain; `None` (default) = the physical pack.
+    sim_drain: Option<SimDrain>,
+    /// The autopilot's arming output as the ESCs see it (the accelerated drain runs only
+    /// while armed, as PX4's battery simulator does).
+    esc_armed: bool,
 }
 
 #[inline]
@@ -126,6 +131,8 @@ impl Plant {
             wrench: RotorWrench::default(),
             accel_ned: Vec3::zeros(),
             time_s: 0.0,
+            sim_drain: None,
+            esc_armed: false,
         }
     }
 
@@ -158,7 +165,7 @@ impl Plant {
             self.motors = [MotorState::default(); 4];
             self.wrench = RotorWrench::default();
             self.accel_ned = Vec3::zeros();
-            self.batt_c.draw(&mut self.batt, self.batt_c.avionics_a, dt);
+            self.draw_battery(self.batt_c.avionics_a, dt);
             self.time_s += dt;
             return;
         }
@@ -209,7 +216,7 @@ impl Plant {
             w_mid = w1;
         }
         // --- battery --------------------------------------------------------------------
-        self.batt_c.draw(&mut self.batt, i_batt, dt);
+        self.draw_battery(i_batt, dt);
         // --- wind -----------------------------------------------------------------------
         self.wind_ned = self.wind.step(dt);
         // --- at rest ---------------------------------------------------------------------
@@ -358,6 +365,28 @@ impl Plant {
     /// [m/s] wind during the last step, world NED.
     pub fn wind_ned_m_s(&self) -> Vec3 {
         self.wind_ned
+    }
+
+    #[inline(always)]
+    fn draw_battery(&mut self, i_a: f64, dt: f64) {
+        match &self.sim_drain {
+            None => self.batt_c.draw(&mut self.batt, i_a, dt),
+            Some(d) => self
+                .batt_c
+                .draw_drained(&mut self.batt, i_a, dt, d, self.esc_armed),
+        }
+    }
+
+    /// Switch PX4 SITL's accelerated battery drain on (`Some`) or back to the physical
+    /// pack (`None`, the default; the charge drawn so far is kept).
+    pub fn set_sim_drain(&mut self, drain: Option<SimDrain>) {
+        self.sim_drain = drain;
+    }
+
+    /// The autopilot's arming output (ESC arm signal).
+    #[inline]
+    pub fn set_esc_armed(&mut self, armed: bool) {
+        self.esc_armed = armed;
     }
 
     /// Battery monitor.

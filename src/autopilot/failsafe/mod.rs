@@ -9,10 +9,117 @@
 //! simulated world's state.
 
 pub mod battery;
+pub mod datalink;
+pub mod manual;
 
+use crate::autopilot::command::CommandResult;
 use crate::autopilot::navigator::NavMode;
+use crate::autopilot::params::{ParamDef, ParamKind, ParamStore};
 use crate::autopilot::status::{FlightMode, LandedState};
 use crate::autopilot::vehicle::{severity, Autopilot};
+
+/// Failsafe parameters (PX4 names, defaults and values).
+pub const PARAMS: &[ParamDef] = &[
+    ParamDef {
+        name: "NAV_DLL_ACT",
+        kind: ParamKind::Int,
+        default: 0.0,
+        min: 0.0,
+        max: 5.0,
+        unit: "",
+        description: "Datalink loss action: 0 disabled, 1 hold, 2 return, 3 land, 5 terminate",
+    },
+    ParamDef {
+        name: "COM_DL_LOSS_T",
+        kind: ParamKind::Int,
+        default: 10.0,
+        min: 5.0,
+        max: 300.0,
+        unit: "s",
+        description: "No GCS heartbeat for this long: datalink lost (NAV_DLL_ACT)",
+    },
+    ParamDef {
+        name: "NAV_RCL_ACT",
+        kind: ParamKind::Int,
+        default: 2.0,
+        min: 0.0,
+        max: 5.0,
+        unit: "",
+        description: "Manual control loss action (after COM_RC_LOSS_T): 0 disabled (hold), 1 hold, 2 return, 3 land, 5 terminate",
+    },
+];
+
+/// How often the failsafe monitors run [µs sim time] (50 Hz, the navigator's grid).
+const CHECK_PERIOD_US: u64 = 20_000;
+
+/// The failsafe parameters, re-read when the store changes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FailsafeParams {
+    /// NAV_DLL_ACT.
+    pub dll_act: i64,
+    /// [µs] COM_DL_LOSS_T.
+    pub dl_loss_us: u64,
+    /// NAV_RCL_ACT.
+    pub rcl_act: i64,
+}
+
+impl FailsafeParams {
+    /// Read from `p`.
+    pub fn from_store(p: &ParamStore) -> Self {
+        Self {
+            dll_act: p.get("NAV_DLL_ACT") as i64,
+            dl_loss_us: (p.get("COM_DL_LOSS_T").max(0.0) * 1e6) as u64,
+            rcl_act: p.get("NAV_RCL_ACT") as i64,
+        }
+    }
+}
+
+/// The monitors' state, one per autopilot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FailsafeState {
+    pub params: FailsafeParams,
+    pub datalink: datalink::DatalinkMonitor,
+    pub manual: manual::ManualMonitor,
+    /// A failsafe action (hold, return, land, terminate) is in force: PX4's
+    /// `vehicle_status.failsafe`, HEARTBEAT system_status CRITICAL. Cleared when the user
+    /// changes mode or the vehicle disarms.
+    pub active: bool,
+    next_check_us: u64,
+}
+
+impl FailsafeState {
+    /// With the parameters of `p`.
+    pub fn new(p: &ParamStore) -> Self {
+        Self {
+            params: FailsafeParams::from_store(p),
+            datalink: Default::default(),
+            manual: Default::default(),
+            active: false,
+            next_check_us: 0,
+        }
+    }
+
+    /// Is the 50 Hz check due at `now_us`? (Advances the schedule when it is.)
+    fn due(&mut self, now_us: u64) -> bool {
+        if now_us < self.next_check_us {
+            return false;
+        }
+        self.next_check_us = now_us + CHECK_PERIOD_US;
+        true
+    }
+}
+
+/// NAV_DLL_ACT / NAV_RCL_ACT value → action (PX4's `fromNavDllOrRclActParam`); `None` =
+/// disabled (0, and the unused 4).
+pub fn from_link_loss_act(v: i64) -> Option<FailsafeAction> {
+    match v {
+        1 => Some(FailsafeAction::Hold),
+        2 => Some(FailsafeAction::Return),
+        3 => Some(FailsafeAction::Land),
+        5 => Some(FailsafeAction::Terminate),
+        _ => None,
+    }
+}
 
 /// A failsafe's reaction, PX4's vocabulary (commander's `failsafe` actions).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -30,6 +137,19 @@ pub enum FailsafeAction {
 }
 
 impl Autopilot {
+    /// Run the monitors that poll (battery, datalink) when their 50 Hz tick is due.
+    pub(crate) fn failsafe_checks(&mut self) {
+        let now = self.now_us();
+        if !self.fs_mut().due(now) {
+            return;
+        }
+        if !self.armed() {
+            self.fs_mut().active = false;
+        }
+        self.battery_failsafe();
+        self.datalink_failsafe();
+    }
+
     /// Carry out a failsafe `action` for `reason`: the reason goes out as a STATUSTEXT of
     /// `sev` (with the action appended), then the mode changes without the commander's
     /// request checks. A vehicle on the ground only reports (PX4 does not take off or
@@ -60,6 +180,7 @@ impl Autopilot {
         if !act {
             return;
         }
+        self.fs_mut().active = true;
         match action {
             FailsafeAction::Warn => {}
             FailsafeAction::Hold => self.force_mode(FlightMode::Hold),
@@ -76,6 +197,20 @@ impl Autopilot {
             self.set_mode_unchecked(FlightMode::Land);
         } else {
             self.enter_mode(mode);
+        }
+    }
+
+    /// MAV_CMD_DO_FLIGHTTERMINATION (PX4 accepts it in any state, armed or not, with no
+    /// circuit breaker for the command): param1 > 0.5 terminates; a lower value cannot
+    /// undo a latched termination (DENIED with the reason) and is otherwise a no-op.
+    pub(crate) fn termination_command(&mut self, on: bool) -> CommandResult {
+        if on {
+            self.terminate();
+            CommandResult::Accepted
+        } else if self.terminated() {
+            CommandResult::Denied("Flight termination is latched until reboot".into())
+        } else {
+            CommandResult::Accepted
         }
     }
 
