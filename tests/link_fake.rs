@@ -81,6 +81,7 @@ pub fn status() -> VehicleStatus {
             remaining: 0.9,
             cells: 4,
         },
+        battery_level: quadsitl::autopilot::commander::BatteryLevel::Ok,
         mission_current: 0,
         mission_count: 0,
         mission_state: MissionState::NoMission,

@@ -2,8 +2,8 @@
 //! joined the way a SITL joins them — motor commands down, sensor samples up, once per
 //! physics step — and optionally its MAVLink link.
 
-use crate::autopilot::command::GeoPoint;
 use crate::autopilot::api::VehicleApi;
+use crate::autopilot::command::GeoPoint;
 use crate::autopilot::status::BatteryReport;
 use crate::autopilot::vehicle::Autopilot;
 use crate::link::VehicleLink;

@@ -150,14 +150,7 @@ impl BatteryConst {
 
     /// [`Self::draw`] under PX4 SITL's accelerated drain `d`: the state of charge falls by
     /// `dt / drain_s` while `armed` (floored at `min_soc`), and is full while disarmed.
-    pub fn draw_drained(
-        &self,
-        s: &mut BatteryState,
-        i_a: f64,
-        dt: f64,
-        d: &SimDrain,
-        armed: bool,
-    ) {
+    pub fn draw_drained(&self, s: &mut BatteryState, i_a: f64, dt: f64, d: &SimDrain, armed: bool) {
         let soc = if armed {
             (self.soc(s) - dt / d.drain_s).max(d.min_soc)
         } else {

@@ -28,7 +28,9 @@ pub struct DatalinkMonitor {
 pub enum LinkChange {
     Lost,
     /// Regained after [s] lost.
-    Regained { after_s: f64 },
+    Regained {
+        after_s: f64,
+    },
 }
 
 impl DatalinkMonitor {
@@ -93,7 +95,10 @@ impl Autopilot {
             );
         } else if change == Some(LinkChange::Lost) {
             // Reported once; the action may still follow if the vehicle takes off lost.
-            self.text(severity::CRITICAL, "Connection to ground station lost".into());
+            self.text(
+                severity::CRITICAL,
+                "Connection to ground station lost".into(),
+            );
             if action.is_none() {
                 self.fs_mut().datalink.handled = true;
             }
@@ -116,7 +121,11 @@ mod tests {
     fn lost_once_after_the_timeout_then_regained() {
         let mut m = DatalinkMonitor::default();
         assert_eq!(m.heartbeat(1_000_000), None);
-        assert_eq!(m.check(11_000_000, 10_000_000), None, "exactly at the timeout");
+        assert_eq!(
+            m.check(11_000_000, 10_000_000),
+            None,
+            "exactly at the timeout"
+        );
         assert_eq!(m.check(11_000_001, 10_000_000), Some(LinkChange::Lost));
         assert_eq!(m.check(20_000_000, 10_000_000), None, "reported once");
         assert!(m.lost());
