@@ -10,9 +10,7 @@ use fake::{cmd_long, gcs_heartbeat, texts, Gcs, Rx};
 use mavlink::dialects::common::*;
 use quadsitl::autopilot::api::VehicleApi;
 use quadsitl::autopilot::status::LandedState;
-use quadsitl::link::{LinkConfig, LinkSpec, VehicleLink};
 use quadsitl::sim::config::SimConfig;
-use quadsitl::sim::runner::build_vehicles;
 use quadsitl::sim::vehicle::SimVehicle;
 use quadsitl::world::Airframe;
 
@@ -36,21 +34,10 @@ struct Sim {
 
 impl Sim {
     fn new(params: &[(&str, f64)]) -> Self {
-        let rt = tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(1)
-            .enable_all()
-            .build()
-            .unwrap();
-        let gcs = Gcs::new(255, 190, None);
-        let mut v = build_vehicles(&SimConfig::new(Airframe::x650())).remove(0);
+        let (rt, mut v, gcs) = fake::real_vehicle(&SimConfig::new(Airframe::x650()));
         for (name, value) in params {
             v.autopilot.set_param(name, *value).unwrap();
         }
-        let lc = LinkConfig {
-            sysid: 1,
-            links: vec![LinkSpec::UdpOut(gcs.addr())],
-        };
-        v.link = Some(VehicleLink::open(&lc, rt.handle()).unwrap());
         let mut s = Self {
             _rt: rt,
             v,
@@ -68,10 +55,10 @@ impl Sim {
     fn run(&mut self, sim_s: f64) {
         for _ in 0..(sim_s * 100.0).round() as u64 {
             if self.gcs.target.is_some() {
-                if self.heartbeats && self.now_us % 1_000_000 == 0 {
+                if self.heartbeats && self.now_us.is_multiple_of(1_000_000) {
                     self.send_now(&gcs_heartbeat());
                 }
-                if self.sticks && self.now_us % 50_000 == 0 {
+                if self.sticks && self.now_us.is_multiple_of(50_000) {
                     self.send_now(&MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
                         z: 500,
                         target: 1,

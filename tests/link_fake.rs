@@ -514,3 +514,27 @@ pub fn count(rx: &[Rx], msgid: u32) -> usize {
 }
 
 pub const NAN: f32 = f32::NAN;
+
+/// The real vehicle of `cfg` behind a real link sending (udpout) to a new ground station
+/// (sysid 255, compid 190); the runtime runs the link's I/O and must outlive it.
+pub fn real_vehicle(
+    cfg: &quadsitl::sim::config::SimConfig,
+) -> (
+    tokio::runtime::Runtime,
+    quadsitl::sim::vehicle::SimVehicle,
+    Gcs,
+) {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .unwrap();
+    let gcs = Gcs::new(255, 190, None);
+    let mut v = quadsitl::sim::runner::build_vehicles(cfg).remove(0);
+    let lc = LinkConfig {
+        sysid: 1,
+        links: vec![LinkSpec::UdpOut(gcs.addr())],
+    };
+    v.link = Some(VehicleLink::open(&lc, rt.handle()).unwrap());
+    (rt, v, gcs)
+}

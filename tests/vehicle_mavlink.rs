@@ -13,9 +13,7 @@ mod fake;
 use fake::{cmd_long, Gcs, Rx};
 use mavlink::dialects::common::*;
 use quadsitl::autopilot::status::LandedState;
-use quadsitl::link::{LinkConfig, LinkSpec, VehicleLink};
 use quadsitl::sim::config::SimConfig;
-use quadsitl::sim::runner::build_vehicles;
 use quadsitl::sim::vehicle::SimVehicle;
 use quadsitl::world::Airframe;
 
@@ -33,18 +31,7 @@ impl Bench {
     }
 
     fn with_config(cfg: SimConfig) -> Self {
-        let rt = tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(1)
-            .enable_all()
-            .build()
-            .unwrap();
-        let gcs = Gcs::new(255, 190, None);
-        let mut v = build_vehicles(&cfg).remove(0);
-        let lc = LinkConfig {
-            sysid: 1,
-            links: vec![LinkSpec::UdpOut(gcs.addr())],
-        };
-        v.link = Some(VehicleLink::open(&lc, rt.handle()).unwrap());
+        let (rt, v, gcs) = fake::real_vehicle(&cfg);
         let mut b = Self {
             _rt: rt,
             v,
