@@ -594,7 +594,8 @@ impl Autopilot {
             self.landed,
             LandedState::InAir | LandedState::Landing | LandedState::TakingOff
         );
-        if airborne && self.armed && self.controller.landed_detected() {
+        // (A terminated vehicle's idle controller is no land detector: it falls.)
+        if airborne && self.armed && !self.terminated && self.controller.landed_detected() {
             self.landed = LandedState::OnGround;
             self.landed_at_us = Some(self.now_us);
             self.touchdown_since_us = None;
