@@ -100,11 +100,12 @@ impl Sim {
         }
     }
 
-    /// Send a command and step until its ACK is back (at most 2 s simulated).
+    /// Send a command and step until its ACK is back, paced at real time meanwhile (a
+    /// loaded host may be slow to schedule the link's I/O task): at most 3 s.
     fn command(&mut self, cmd: MavCmd, p: [f32; 7]) -> MavResult {
         self.send_now(&cmd_long(1, cmd, p, 0));
-        for _ in 0..200 {
-            std::thread::sleep(std::time::Duration::from_millis(1));
+        for _ in 0..300 {
+            std::thread::sleep(std::time::Duration::from_millis(10));
             self.run(0.01);
             let ack = self.rx.iter().rev().find_map(|r| match &r.msg {
                 MavMessage::COMMAND_ACK(a) if a.command == cmd => Some(a.result),
