@@ -639,3 +639,38 @@ fn events_become_statustext_and_item_reached() {
         .collect();
     assert_eq!(reached, vec![2]);
 }
+
+#[test]
+fn only_ground_station_heartbeats_reach_the_datalink_monitor() {
+    let mut h = Harness::udpin(1);
+    let n = h.veh.gcs_heartbeats.len();
+    assert!(n >= 1, "the harness GCS said HEARTBEAT (MAV_TYPE_GCS)");
+    h.exchange(0, &gcs_heartbeat());
+    assert_eq!(h.veh.gcs_heartbeats.len(), n + 1);
+    assert_eq!(h.veh.gcs_heartbeats.last(), Some(&h.now_us));
+    // An onboard computer's (or another vehicle's) heartbeat is not a ground station.
+    let MavMessage::HEARTBEAT(mut hb) = gcs_heartbeat() else {
+        unreachable!()
+    };
+    hb.mavtype = MavType::MAV_TYPE_ONBOARD_CONTROLLER;
+    h.exchange(0, &MavMessage::HEARTBEAT(hb.clone()));
+    hb.mavtype = MavType::MAV_TYPE_QUADROTOR;
+    h.exchange(0, &MavMessage::HEARTBEAT(hb));
+    assert_eq!(h.veh.gcs_heartbeats.len(), n + 1);
+}
+
+#[test]
+fn flight_termination_is_translated_and_nan_refused() {
+    let mut h = Harness::udpin(1);
+    let cmd = MavCmd::MAV_CMD_DO_FLIGHTTERMINATION;
+    let rx = h.exchange(0, &cmd_long(1, cmd, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0));
+    assert_eq!(acks(&rx)[0].1.result, MavResult::MAV_RESULT_ACCEPTED);
+    assert_eq!(
+        h.veh.commands.last(),
+        Some(&Command::FlightTermination { on: true })
+    );
+    let n = h.veh.commands.len();
+    let rx = h.exchange(0, &cmd_long(1, cmd, [NAN; 7], 0));
+    assert_eq!(acks(&rx)[0].1.result, MavResult::MAV_RESULT_DENIED);
+    assert_eq!(h.veh.commands.len(), n, "refused by the link");
+}

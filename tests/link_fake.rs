@@ -98,6 +98,8 @@ pub struct FakeVehicle {
     pub mission: Vec<MissionItem>,
     pub events: Vec<Event>,
     pub replace_calls: usize,
+    /// Sim times [µs] of the GCS heartbeats the link reported.
+    pub gcs_heartbeats: Vec<u64>,
 }
 
 impl Default for FakeVehicle {
@@ -110,6 +112,7 @@ impl Default for FakeVehicle {
             mission: Vec::new(),
             events: Vec::new(),
             replace_calls: 0,
+            gcs_heartbeats: Vec::new(),
         }
     }
 }
@@ -220,6 +223,10 @@ impl VehicleApi for FakeVehicle {
     }
     fn take_events(&mut self) -> Vec<Event> {
         std::mem::take(&mut self.events)
+    }
+
+    fn gcs_heartbeat(&mut self, now_us: u64) {
+        self.gcs_heartbeats.push(now_us);
     }
 }
 
