@@ -354,3 +354,37 @@ fn flight_termination_stops_the_motors_and_the_vehicle_falls() {
         MavResult::MAV_RESULT_DENIED
     );
 }
+
+#[test]
+fn com_fail_act_t_holds_before_the_return_and_a_mode_change_cancels_it() {
+    use quadsitl::autopilot::status::FlightMode;
+    let params = [("NAV_DLL_ACT", 2.0), ("COM_FAIL_ACT_T", 5.0)];
+    let lost = "Connection to ground station lost: holding position, returning to launch in 5 s";
+    // PX4: hold for COM_FAIL_ACT_T, then the action.
+    let mut s = Sim::new(&params);
+    s.take_off();
+    s.rx.clear();
+    s.heartbeats = false;
+    s.run_until(12.0, "datalink loss", |s| s.has_text(lost));
+    assert_eq!(s.v.autopilot.mode(), FlightMode::Hold);
+    let held_from = s.now_us;
+    s.run_until(6.0, "the return", |s| {
+        s.v.autopilot.mode() == FlightMode::ReturnToLaunch
+    });
+    let held_s = (s.now_us - held_from) as f64 * 1e-6;
+    assert!((4.8..=5.2).contains(&held_s), "held {held_s} s");
+    s.run(1.0);
+    assert!(s.has_text("Connection to ground station lost: returning to launch"));
+    assert_eq!(s.custom_mode(), Some(AUTO_RTL));
+    // The user takes over during the hold: the return never comes.
+    let mut s = Sim::new(&params);
+    s.take_off();
+    s.heartbeats = false;
+    s.run_until(12.0, "datalink loss", |s| s.has_text(lost));
+    let n = f32::NAN;
+    let r = s.command(MavCmd::MAV_CMD_NAV_LAND, [n, n, n, n, n, n, n]);
+    assert_eq!(r, MavResult::MAV_RESULT_ACCEPTED);
+    s.run(7.0);
+    assert!(!s.modes().contains(&AUTO_RTL), "{:x?}", s.modes());
+    assert_eq!(s.v.autopilot.mode(), FlightMode::Land);
+}

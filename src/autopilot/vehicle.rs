@@ -738,7 +738,7 @@ impl VehicleApi for Autopilot {
             }
         };
         if result == CommandResult::Accepted && self.mode != mode_before {
-            self.fs.active = false; // the user took over (PX4: clear on mode change)
+            self.fs.user_took_over(); // PX4: a failsafe clears on a mode change
         }
         self.sync_status();
         self.refuse(result)

@@ -10,6 +10,7 @@
 
 pub mod battery;
 pub mod datalink;
+pub mod delay;
 pub mod manual;
 
 use crate::autopilot::command::CommandResult;
@@ -47,6 +48,15 @@ pub const PARAMS: &[ParamDef] = &[
         unit: "",
         description: "Manual control loss action (after COM_RC_LOSS_T): 0 disabled (hold), 1 hold, 2 return, 3 land, 5 terminate",
     },
+    ParamDef {
+        name: "COM_FAIL_ACT_T",
+        kind: ParamKind::Float,
+        default: 0.0,
+        min: 0.0,
+        max: 25.0,
+        unit: "s",
+        description: "Hold this long before a failsafe return or land (user can take over by changing mode); PX4's default is 5, 0 here = at once",
+    },
 ];
 
 /// How often the failsafe monitors run [µs sim time] (50 Hz, the navigator's grid).
@@ -61,6 +71,8 @@ pub struct FailsafeParams {
     pub dl_loss_us: u64,
     /// NAV_RCL_ACT.
     pub rcl_act: i64,
+    /// [µs] COM_FAIL_ACT_T.
+    pub fail_act_us: u64,
 }
 
 impl FailsafeParams {
@@ -70,12 +82,13 @@ impl FailsafeParams {
             dll_act: p.get("NAV_DLL_ACT") as i64,
             dl_loss_us: (p.get("COM_DL_LOSS_T").max(0.0) * 1e6) as u64,
             rcl_act: p.get("NAV_RCL_ACT") as i64,
+            fail_act_us: (p.get("COM_FAIL_ACT_T").max(0.0) * 1e6).round() as u64,
         }
     }
 }
 
 /// The monitors' state, one per autopilot.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FailsafeState {
     pub params: FailsafeParams,
     pub datalink: datalink::DatalinkMonitor,
@@ -84,6 +97,8 @@ pub struct FailsafeState {
     /// `vehicle_status.failsafe`, HEARTBEAT system_status CRITICAL. Cleared when the user
     /// changes mode or the vehicle disarms.
     pub active: bool,
+    /// A return or land waiting for COM_FAIL_ACT_T to pass.
+    pub pending: Option<delay::Pending>,
     next_check_us: u64,
 }
 
@@ -95,8 +110,16 @@ impl FailsafeState {
             datalink: Default::default(),
             manual: Default::default(),
             active: false,
+            pending: None,
             next_check_us: 0,
         }
+    }
+
+    /// The user changed mode: a failsafe in force or waiting is over (PX4's clear
+    /// condition "on mode change").
+    pub fn user_took_over(&mut self) {
+        self.active = false;
+        self.pending = None;
     }
 
     /// Is the 50 Hz check due at `now_us`? (Advances the schedule when it is.)
@@ -146,6 +169,7 @@ impl Autopilot {
         if !self.armed() {
             self.fs_mut().active = false;
         }
+        self.pending_failsafe();
         self.battery_failsafe();
         self.datalink_failsafe();
     }
@@ -169,6 +193,9 @@ impl Autopilot {
                 FailsafeAction::Land => !landing,
                 FailsafeAction::Terminate => true,
             };
+        if act && self.defer_failsafe(action, sev, reason) {
+            return;
+        }
         let text = match (act, action) {
             (false, _) | (_, FailsafeAction::Warn) => reason.to_string(),
             (true, FailsafeAction::Hold) => format!("{reason}: holding position"),
