@@ -178,7 +178,8 @@ impl Autopilot {
     /// `sev` (with the action appended), then the mode changes without the commander's
     /// request checks. A vehicle on the ground only reports (PX4 does not take off or
     /// terminate a landed vehicle); a vehicle already landing is not sent back up by a
-    /// weaker action.
+    /// weaker action. With `COM_FAIL_ACT_T` > 0 a return or land holds first
+    /// ([`delay`](super::failsafe::delay)).
     pub(crate) fn failsafe(&mut self, action: FailsafeAction, sev: u8, reason: &str) {
         let flying = self.armed() && self.landed() != LandedState::OnGround;
         let action = match action {
