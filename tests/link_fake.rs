@@ -81,6 +81,7 @@ pub fn status() -> VehicleStatus {
             remaining: 0.9,
             cells: 4,
         },
+        battery_level: quadsitl::autopilot::commander::BatteryLevel::Ok,
         mission_current: 0,
         mission_count: 0,
         mission_state: MissionState::NoMission,
@@ -97,6 +98,8 @@ pub struct FakeVehicle {
     pub mission: Vec<MissionItem>,
     pub events: Vec<Event>,
     pub replace_calls: usize,
+    /// Sim times [µs] of the GCS heartbeats the link reported.
+    pub gcs_heartbeats: Vec<u64>,
 }
 
 impl Default for FakeVehicle {
@@ -109,6 +112,7 @@ impl Default for FakeVehicle {
             mission: Vec::new(),
             events: Vec::new(),
             replace_calls: 0,
+            gcs_heartbeats: Vec::new(),
         }
     }
 }
@@ -219,6 +223,10 @@ impl VehicleApi for FakeVehicle {
     }
     fn take_events(&mut self) -> Vec<Event> {
         std::mem::take(&mut self.events)
+    }
+
+    fn gcs_heartbeat(&mut self, now_us: u64) {
+        self.gcs_heartbeats.push(now_us);
     }
 }
 
@@ -523,3 +531,27 @@ pub fn count(rx: &[Rx], msgid: u32) -> usize {
 }
 
 pub const NAN: f32 = f32::NAN;
+
+/// The real vehicle of `cfg` behind a real link sending (udpout) to a new ground station
+/// (sysid 255, compid 190); the runtime runs the link's I/O and must outlive it.
+pub fn real_vehicle(
+    cfg: &quadsitl::sim::config::SimConfig,
+) -> (
+    tokio::runtime::Runtime,
+    quadsitl::sim::vehicle::SimVehicle,
+    Gcs,
+) {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .unwrap();
+    let gcs = Gcs::new(255, 190, None);
+    let mut v = quadsitl::sim::runner::build_vehicles(cfg).remove(0);
+    let lc = LinkConfig {
+        sysid: 1,
+        links: vec![LinkSpec::UdpOut(gcs.addr())],
+    };
+    v.link = Some(VehicleLink::open(&lc, rt.handle()).unwrap());
+    (rt, v, gcs)
+}

@@ -70,6 +70,9 @@ pub enum Command {
     Calibrate(CalibrationRequest),
     /// MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN param 1 for the autopilot.
     RebootShutdown(PowerAction),
+    /// MAV_CMD_DO_FLIGHTTERMINATION: `on` = terminate now (motors off, latched until
+    /// reboot); `!on` cannot undo a termination.
+    FlightTermination { on: bool },
 }
 
 /// The answer to one [`Command`] (maps onto MAV_RESULT).

@@ -76,6 +76,8 @@ pub fn all() -> Vec<&'static ParamDef> {
         crate::autopilot::control::PARAMS,
         crate::autopilot::navigator::PARAMS,
         crate::autopilot::calibration::PARAMS,
+        crate::autopilot::failsafe::PARAMS,
+        crate::sim::sim_battery::PARAMS,
     ];
     tables.iter().flat_map(|t| t.iter()).collect()
 }

@@ -8,6 +8,7 @@ use crate::autopilot::command::{Command, CommandResult, GeoPoint, Setpoint};
 use crate::autopilot::commander::{self, CommanderParams, CommanderState};
 use crate::autopilot::control::{Controller, FlightTask, StickMode};
 use crate::autopilot::estimator::Estimator;
+use crate::autopilot::failsafe::{FailsafeParams, FailsafeState};
 use crate::autopilot::mission::{self, ItemError, MissionItem};
 use crate::autopilot::navigator::{NavMode, Navigator};
 use crate::autopilot::params::{ParamError, ParamStore};
@@ -93,6 +94,8 @@ pub struct Autopilot {
     request: Option<SystemRequest>,
     /// True when this vehicle is alone in its process (shutdown may end it).
     sole_vehicle: bool,
+    /// The failsafe monitors (src/autopilot/failsafe/).
+    fs: FailsafeState,
 }
 
 impl Autopilot {
@@ -101,6 +104,7 @@ impl Autopilot {
         let params = ParamStore::default();
         let cp = CommanderParams::from_store(&params);
         let correction = SensorCorrection::from_store(&params);
+        let fs = FailsafeState::new(&params);
         let controller = Controller::new(airframe, &params);
         let mut navigator = Navigator::new(&params);
         navigator.set_external_land_detector(true);
@@ -131,6 +135,7 @@ impl Autopilot {
             airspeed_m_s: 0.0,
             motor_cmd: [0.0; 4],
             battery,
+            battery_level: commander::BatteryLevel::Ok,
             mission_current: 0,
             mission_count: 0,
             mission_state: MissionState::NoMission,
@@ -172,6 +177,7 @@ impl Autopilot {
             correction,
             request: None,
             sole_vehicle: false,
+            fs,
         }
     }
 
@@ -199,11 +205,12 @@ impl Autopilot {
             self.controller.apply_params(&self.params);
             self.navigator.apply_params(&self.params);
             self.cp = CommanderParams::from_store(&self.params);
+            self.fs.params = FailsafeParams::from_store(&self.params);
         }
         if self.home.is_none() && self.estimator.estimate().gps_fix {
             self.set_home(self.frame.to_geo(&self.estimator.estimate().pos_ned_m));
         }
-        self.battery_failsafe();
+        self.failsafe_checks();
         self.last_task = self.choose_task();
         self.update_landed();
         let out = self
@@ -264,6 +271,12 @@ impl Autopilot {
             SystemState::FlightTermination
         } else if self.crashed {
             SystemState::Critical
+        } else if self.armed && self.battery_level == commander::BatteryLevel::Emergency {
+            SystemState::Emergency
+        } else if self.armed
+            && (self.fs.active || self.battery_level == commander::BatteryLevel::Critical)
+        {
+            SystemState::Critical
         } else if self.armed {
             SystemState::Active
         } else {
@@ -280,6 +293,7 @@ impl Autopilot {
         s.airspeed_m_s = self.estimator.estimate().vel_ned_m_s.norm();
         s.motor_cmd = self.motor_cmd;
         s.battery = self.battery;
+        s.battery_level = self.battery_level;
         s.load = load;
         self.sync_status();
     }
@@ -345,6 +359,19 @@ impl Autopilot {
     /// Flight termination latched?
     pub fn terminated(&self) -> bool {
         self.terminated
+    }
+
+    /// [µs] simulated time of the current tick.
+    pub(crate) fn now_us(&self) -> u64 {
+        self.now_us
+    }
+
+    pub(crate) fn fs(&self) -> &FailsafeState {
+        &self.fs
+    }
+
+    pub(crate) fn fs_mut(&mut self) -> &mut FailsafeState {
+        &mut self.fs
     }
 
     pub(crate) fn set_terminated(&mut self) {
@@ -544,11 +571,10 @@ impl Autopilot {
                     },
                     _ if self.landed == LandedState::OnGround => FlightTask::Idle,
                     _ => {
-                        self.text(
-                            severity::WARNING,
-                            "Manual control lost: holding position".into(),
-                        );
-                        self.enter_mode(FlightMode::Hold);
+                        self.manual_control_lost(); // failsafe/manual.rs: NAV_RCL_ACT
+                        if self.terminated {
+                            return FlightTask::Idle;
+                        }
                         self.nav_update()
                     }
                 }
@@ -618,7 +644,8 @@ impl Autopilot {
             self.landed,
             LandedState::InAir | LandedState::Landing | LandedState::TakingOff
         );
-        if airborne && self.armed && self.controller.landed_detected() {
+        // (A terminated vehicle's idle controller is no land detector: it falls.)
+        if airborne && self.armed && !self.terminated && self.controller.landed_detected() {
             self.landed = LandedState::OnGround;
             self.landed_at_us = Some(self.now_us);
             self.touchdown_since_us = None;
@@ -647,7 +674,11 @@ impl Autopilot {
 impl VehicleApi for Autopilot {
     fn command(&mut self, cmd: Command) -> CommandResult {
         let s = self.commander_state();
+        let mode_before = self.mode;
         let result = match cmd {
+            Command::Arm { .. } if self.terminated => {
+                CommandResult::Denied("Arming denied: flight termination active".into())
+            }
             Command::Arm { force } => {
                 let r = commander::check_arm(&s, force);
                 if r == CommandResult::Accepted && !self.armed {
@@ -749,6 +780,7 @@ impl VehicleApi for Autopilot {
                     Err(why) => CommandResult::Denied(why),
                 }
             }
+            Command::FlightTermination { on } => self.termination_command(on),
             Command::SetMissionCurrent(seq) => {
                 if usize::from(seq) < self.mission.len() && self.navigator.set_current(seq) {
                     CommandResult::Accepted
@@ -780,13 +812,19 @@ impl VehicleApi for Autopilot {
                 r
             }
         };
+        if result == CommandResult::Accepted && self.mode != mode_before {
+            self.fs.user_took_over(); // PX4: a failsafe clears on a mode change
+        }
         self.sync_status();
         self.refuse(result)
     }
 
     fn setpoint(&mut self, sp: Setpoint, now_us: u64) {
         match sp {
-            Setpoint::Manual(_) => self.manual = Some((sp, now_us)),
+            Setpoint::Manual(_) => {
+                self.manual = Some((sp, now_us));
+                self.on_manual_input(now_us);
+            }
             _ => self.offboard = Some((sp, now_us)),
         }
     }
@@ -833,6 +871,10 @@ impl VehicleApi for Autopilot {
 
     fn take_events(&mut self) -> Vec<Event> {
         std::mem::take(&mut self.events)
+    }
+
+    fn gcs_heartbeat(&mut self, now_us: u64) {
+        self.on_gcs_heartbeat(now_us);
     }
 }
 

@@ -37,6 +37,8 @@ pub struct SimVehicle {
     /// Set when the autopilot accepted MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN param1 = 2; the
     /// runner then ends the process.
     pub shutdown_requested: bool,
+    /// Parameter-store generation last handed to the world (SIM_BAT_*).
+    world_params_generation: Option<u64>,
 }
 
 impl SimVehicle {
@@ -52,6 +54,7 @@ impl SimVehicle {
             next_status_us: 0,
             accel_frd_m_s2: Vec3::zeros(),
             load: 0.0,
+            world_params_generation: None,
             airframe: airframe.clone(),
             origin: home,
             sole_vehicle: false,
@@ -81,6 +84,8 @@ impl SimVehicle {
                 }
                 fresh.set_sole_vehicle(self.sole_vehicle);
                 self.autopilot = fresh;
+                // The fresh store's SIM_* values reach the world at the next step.
+                self.world_params_generation = None;
                 tracing::info!(sysid = self.sysid, "autopilot rebooted");
             }
             Some(SystemRequest::Shutdown) => {
@@ -118,6 +123,8 @@ impl SimVehicle {
             cells: b.cells,
         };
         let cmd = self.autopilot.update(&sample, battery, now_us, dt_s);
+        self.hand_world_params();
+        self.plant.set_esc_armed(self.autopilot.armed());
         self.plant.step(&cmd, dt_s);
         if let GroundContact::Crashed { impact_m_s } = self.plant.contact() {
             self.autopilot.notify_crash(impact_m_s);
@@ -138,6 +145,18 @@ impl SimVehicle {
         link.poll(now_us, &mut self.autopilot);
         self.serve_request();
         true
+    }
+
+    /// The simulator's parameters (SIM_BAT_DRAIN, SIM_BAT_MIN_PCT) live in the autopilot's
+    /// store so MAVLink can set them; hand them to the world when the store changed.
+    #[inline]
+    fn hand_world_params(&mut self) {
+        let g = self.autopilot.params().generation();
+        if self.world_params_generation != Some(g) {
+            self.world_params_generation = Some(g);
+            self.plant
+                .set_sim_drain(crate::sim::sim_battery::sim_drain(self.autopilot.params()));
+        }
     }
 
     /// Rebuild the status snapshot now (for callers without a link).
