@@ -84,6 +84,7 @@ pub fn status() -> VehicleStatus {
         mission_current: 0,
         mission_count: 0,
         mission_state: MissionState::NoMission,
+        orbit: None,
         load: 0.1,
     }
 }

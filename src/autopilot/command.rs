@@ -64,6 +64,8 @@ pub enum Command {
     Hold,
     /// Make mission item `seq` the current one.
     SetMissionCurrent(u16),
+    /// Orbit a circle (MAV_CMD_DO_ORBIT, PX4 POSCTL.ORBIT).
+    Orbit(crate::autopilot::navigator::orbit::OrbitRequest),
 }
 
 /// The answer to one [`Command`] (maps onto MAV_RESULT).
@@ -92,6 +94,17 @@ pub enum Setpoint {
     Attitude(AttitudeSetpoint),
     /// Pilot sticks (MANUAL_CONTROL / RC_CHANNELS_OVERRIDE).
     Manual(ManualInput),
+    /// Where the follow-me target is (FOLLOW_TARGET).
+    FollowTarget(FollowTargetSample),
+}
+
+/// One FOLLOW_TARGET report of the target's position.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FollowTargetSample {
+    /// Target position (altitude AMSL).
+    pub at: GeoPoint,
+    /// [m/s] target velocity, world NED; `None` when the message gives none.
+    pub vel_ned_m_s: Option<Vec3>,
 }
 
 /// Offboard trajectory setpoint; every field optional, as MAVLink's type_mask allows.

@@ -249,6 +249,9 @@ pub fn check_mode(s: &CommanderState, mode: FlightMode) -> CommandResult {
         FlightMode::Offboard if !s.offboard_fresh => {
             CommandResult::Denied("Offboard rejected: no recent offboard setpoint".into())
         }
+        FlightMode::FollowTarget if !s.armed || s.on_ground() => {
+            CommandResult::Denied("Follow target rejected: vehicle not flying".into())
+        }
         FlightMode::Takeoff if !s.armed => {
             CommandResult::Denied("Takeoff rejected: vehicle not armed".into())
         }

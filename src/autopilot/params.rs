@@ -75,6 +75,9 @@ pub fn all() -> Vec<&'static ParamDef> {
         crate::autopilot::commander::PARAMS,
         crate::autopilot::control::PARAMS,
         crate::autopilot::navigator::PARAMS,
+        crate::autopilot::navigator::rtl_cone::PARAMS,
+        crate::autopilot::navigator::orbit::PARAMS,
+        crate::autopilot::navigator::follow_target::PARAMS,
     ];
     tables.iter().flat_map(|t| t.iter()).collect()
 }

@@ -25,6 +25,19 @@ pub enum FlightMode {
     Land,
     /// OFFBOARD: follow streamed setpoints.
     Offboard,
+    /// POSCTL.ORBIT: fly around a circle (MAV_CMD_DO_ORBIT).
+    Orbit,
+    /// AUTO.FOLLOW_TARGET: follow the target of FOLLOW_TARGET messages (MAVSDK FollowMe).
+    FollowTarget,
+}
+
+/// The orbit being flown, for ORBIT_EXECUTION_STATUS.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrbitReport {
+    /// [m] radius; positive = clockwise.
+    pub radius_m: f64,
+    /// Centre; its altitude [m AMSL] is the orbit's.
+    pub center: GeoPoint,
 }
 
 /// Landed state (MAV_LANDED_STATE).
@@ -108,6 +121,8 @@ pub struct VehicleStatus {
     pub mission_current: u16,
     pub mission_count: u16,
     pub mission_state: MissionState,
+    /// The orbit flown in [`FlightMode::Orbit`], else `None`.
+    pub orbit: Option<OrbitReport>,
     /// CPU load of this vehicle's share of the simulation, 0..1.
     pub load: f64,
 }

@@ -19,6 +19,8 @@ use crate::world::sensors::SensorSample;
 use crate::world::Airframe;
 use crate::{Quat, Vec3};
 
+mod navmodes;
+
 /// MAV_SEVERITY values used in STATUSTEXT events.
 pub mod severity {
     pub const CRITICAL: u8 = 2;
@@ -121,6 +123,7 @@ impl Autopilot {
             mission_current: 0,
             mission_count: 0,
             mission_state: MissionState::NoMission,
+            orbit: None,
             load: 0.0,
         };
         Self {
@@ -385,6 +388,11 @@ impl Autopilot {
                 .navigator
                 .update(&est, &self.nav_frame, self.now_us, &mut self.events);
             self.nav_task = translate(task, &self.home_offset_ned_m);
+            if self.navigator.take_rtl_handover() {
+                // The mission reached its RTL item: PX4 hands over to AUTO.RTL.
+                self.enter_mode(FlightMode::ReturnToLaunch);
+                return self.nav_update();
+            }
         }
         self.nav_task
     }
@@ -427,6 +435,7 @@ impl Autopilot {
             FlightMode::Hold => Some(NavMode::Loiter),
             FlightMode::ReturnToLaunch => Some(NavMode::ReturnToLaunch),
             FlightMode::Land => Some(NavMode::Land { at: None }),
+            FlightMode::FollowTarget => Some(NavMode::FollowTarget),
             _ => None,
         };
         if let Some(nav) = nav {
@@ -730,6 +739,7 @@ impl VehicleApi for Autopilot {
                     ))
                 }
             }
+            Command::Orbit(req) => self.orbit_command(&req),
         };
         self.sync_status();
         self.refuse(result)
@@ -738,6 +748,10 @@ impl VehicleApi for Autopilot {
     fn setpoint(&mut self, sp: Setpoint, now_us: u64) {
         match sp {
             Setpoint::Manual(_) => self.manual = Some((sp, now_us)),
+            Setpoint::FollowTarget(t) => {
+                self.navigator
+                    .follow_target_sample(&t, &self.nav_frame, now_us)
+            }
             _ => self.offboard = Some((sp, now_us)),
         }
     }
@@ -791,6 +805,7 @@ impl Autopilot {
     /// Bring the snapshot's command-driven fields up to date at once, so a reply built
     /// right after a command or upload (MISSION_CURRENT, HEARTBEAT) tells the new truth.
     fn sync_status(&mut self) {
+        let orbit = self.orbit_report();
         let s = &mut self.status;
         s.armed = self.armed;
         s.mode = self.mode;
@@ -802,6 +817,7 @@ impl Autopilot {
         } else {
             self.navigator.mission_state()
         };
+        s.orbit = orbit;
     }
 
     /// Switch mode after the commander's checks.

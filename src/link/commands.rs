@@ -11,6 +11,7 @@ use super::modes;
 
 /// MAV_CMD ids served.
 pub mod id {
+    pub const DO_ORBIT: u16 = 34;
     pub const NAV_LOITER_UNLIM: u16 = 17;
     pub const NAV_RETURN_TO_LAUNCH: u16 = 20;
     pub const NAV_LAND: u16 = 21;
@@ -76,7 +77,7 @@ fn opt(v: f32) -> Option<f64> {
 }
 
 /// A param that may be unset (NaN) but must be finite when set.
-fn opt_finite(v: f32, what: &str) -> Result<Option<f64>, Refusal> {
+pub(super) fn opt_finite(v: f32, what: &str) -> Result<Option<f64>, Refusal> {
     match opt(v) {
         Some(x) if !x.is_finite() => Err(denied(format!("{what} is not finite"))),
         o => Ok(o),
@@ -92,13 +93,13 @@ fn required(v: f32, what: &str) -> Result<f64, Refusal> {
     }
 }
 
-fn denied(text: String) -> Refusal {
+pub(super) fn denied(text: String) -> Refusal {
     (MavResult::MAV_RESULT_DENIED, Some(text))
 }
 
 /// Latitude/longitude [deg] of a command: COMMAND_INT x/y degE7 (INT32_MAX = unset), or
 /// COMMAND_LONG params 5/6 (NaN = unset). Out-of-range values are refused.
-fn lat_lon(c: &CmdIn) -> Result<(Option<f64>, Option<f64>), Refusal> {
+pub(super) fn lat_lon(c: &CmdIn) -> Result<(Option<f64>, Option<f64>), Refusal> {
     let (lat, lon) = match c.int {
         Some((x, y, _)) => (
             (x != i32::MAX).then(|| f64::from(x) * 1e-7),
@@ -120,7 +121,7 @@ fn lat_lon(c: &CmdIn) -> Result<(Option<f64>, Option<f64>), Refusal> {
 
 /// Altitude [m AMSL] from param 7 / z in the command's frame (COMMAND_INT frames 3/6 are
 /// relative to home; COMMAND_LONG and frames 0/5 are AMSL).
-fn alt_amsl(c: &CmdIn, s: &VehicleStatus) -> Result<Option<f64>, Refusal> {
+pub(super) fn alt_amsl(c: &CmdIn, s: &VehicleStatus) -> Result<Option<f64>, Refusal> {
     let Some(z) = opt_finite(c.p[6], "altitude")? else {
         return Ok(None);
     };
@@ -281,6 +282,7 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
         REQUEST_AUTOPILOT_CAPABILITIES => return Ok(Action::AutopilotVersion),
         GET_HOME_POSITION => return Ok(Action::HomePosition),
         INJECT_FAILURE => return Ok(Action::InjectFailure),
+        DO_ORBIT => super::navmodes::orbit_command(c, s)?,
         _ => return Err((MavResult::MAV_RESULT_UNSUPPORTED, None)),
     };
     Ok(Action::Vehicle(cmd))

@@ -214,6 +214,10 @@ impl VehicleLink {
                 let sp = setpoint::global_int(&m, v.status());
                 self.offer_setpoint(from, sp, now_us, v);
             }
+            MavMessage::FOLLOW_TARGET(m) => {
+                let sp = super::navmodes::follow_target(&m);
+                self.offer_setpoint(from, sp, now_us, v);
+            }
             MavMessage::SET_ATTITUDE_TARGET(m) => {
                 let sp = setpoint::attitude(&m);
                 self.offer_setpoint(from, sp, now_us, v);

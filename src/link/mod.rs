@@ -29,6 +29,7 @@ mod dispatch;
 mod frame;
 mod mission;
 mod modes;
+mod navmodes;
 mod param;
 pub mod probe;
 mod serve_command;
@@ -153,6 +154,7 @@ pub(crate) fn test_status() -> crate::autopilot::status::VehicleStatus {
         mission_current: 0,
         mission_count: 0,
         mission_state: MissionState::NoMission,
+        orbit: None,
         load: 0.1,
     }
 }

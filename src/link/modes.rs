@@ -19,6 +19,9 @@ pub const SUB_AUTO_LOITER: u8 = 3;
 pub const SUB_AUTO_MISSION: u8 = 4;
 pub const SUB_AUTO_RTL: u8 = 5;
 pub const SUB_AUTO_LAND: u8 = 6;
+pub const SUB_AUTO_FOLLOW_TARGET: u8 = 8;
+/// PX4 POSCTL sub modes.
+pub const SUB_POSCTL_ORBIT: u8 = 1;
 
 /// (main, sub) of a flight mode.
 pub fn px4_mode(mode: FlightMode) -> (u8, u8) {
@@ -32,6 +35,8 @@ pub fn px4_mode(mode: FlightMode) -> (u8, u8) {
         FlightMode::ReturnToLaunch => (MAIN_AUTO, SUB_AUTO_RTL),
         FlightMode::Land => (MAIN_AUTO, SUB_AUTO_LAND),
         FlightMode::Offboard => (MAIN_OFFBOARD, 0),
+        FlightMode::Orbit => (MAIN_POSCTL, SUB_POSCTL_ORBIT),
+        FlightMode::FollowTarget => (MAIN_AUTO, SUB_AUTO_FOLLOW_TARGET),
     }
 }
 
@@ -52,7 +57,7 @@ pub fn base_mode(mode: FlightMode, armed: bool) -> MavModeFlag {
             MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
                 | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED
         }
-        FlightMode::Position => {
+        FlightMode::Position | FlightMode::Orbit => {
             MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
                 | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED
                 | MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED
@@ -61,7 +66,8 @@ pub fn base_mode(mode: FlightMode, armed: bool) -> MavModeFlag {
         | FlightMode::Hold
         | FlightMode::Mission
         | FlightMode::ReturnToLaunch
-        | FlightMode::Land => {
+        | FlightMode::Land
+        | FlightMode::FollowTarget => {
             MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED
                 | MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED
                 | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED
@@ -85,6 +91,8 @@ pub fn from_px4(main: u8, sub: u8) -> Option<FlightMode> {
         (MAIN_AUTO, SUB_AUTO_MISSION) => Some(FlightMode::Mission),
         (MAIN_AUTO, SUB_AUTO_RTL) => Some(FlightMode::ReturnToLaunch),
         (MAIN_AUTO, SUB_AUTO_LAND) => Some(FlightMode::Land),
+        (MAIN_AUTO, SUB_AUTO_FOLLOW_TARGET) => Some(FlightMode::FollowTarget),
+        // An orbit needs DO_ORBIT's parameters: not a mode to switch into by DO_SET_MODE.
         (MAIN_OFFBOARD, _) => Some(FlightMode::Offboard),
         (MAIN_ACRO, _) => None, // no rate-only mode
         _ => None,
@@ -116,12 +124,16 @@ mod tests {
             (ReturnToLaunch, 0x0504_0000),
             (Land, 0x0604_0000),
             (Offboard, 0x0006_0000),
+            (FollowTarget, 0x0804_0000),
         ];
         for (m, cm) in expect {
             assert_eq!(custom_mode(m), cm, "{m:?}");
             let (main, sub) = split_custom_mode(cm);
             assert_eq!(from_px4(main, sub), Some(m));
         }
+        // Orbit is reported (POSCTL main, ORBIT sub) but entered only by DO_ORBIT.
+        assert_eq!(custom_mode(Orbit), 0x0103_0000);
+        assert_eq!(from_px4(MAIN_POSCTL, SUB_POSCTL_ORBIT), None);
         assert_eq!(from_px4(MAIN_ACRO, 0), None);
         assert_eq!(from_px4(MAIN_AUTO, 9), None);
     }

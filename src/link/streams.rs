@@ -21,11 +21,13 @@ pub enum Stream {
     ServoOutputRaw,
     SystemTime,
     MissionCurrent,
+    /// Only while orbiting (PX4 streams it at 2 Hz on a normal link when an orbit runs).
+    OrbitExecutionStatus,
 }
 
 /// Every stream with its MAVLink message id and default rate [Hz] (PX4 SITL "normal"
 /// link profile, slightly trimmed).
-pub const STREAMS: [(Stream, u32, f64); 16] = [
+pub const STREAMS: [(Stream, u32, f64); 17] = [
     (Stream::Heartbeat, 0, 1.0),
     (Stream::SysStatus, 1, 1.0),
     (Stream::Attitude, 30, 10.0),
@@ -42,11 +44,12 @@ pub const STREAMS: [(Stream, u32, f64); 16] = [
     (Stream::ServoOutputRaw, 36, 1.0),
     (Stream::SystemTime, 2, 1.0),
     (Stream::MissionCurrent, 42, 1.0),
+    (Stream::OrbitExecutionStatus, 360, 2.0),
 ];
 
 /// Every stream of [`STREAMS`] but HEARTBEAT (REQUEST_DATA_STREAM's "all").
-pub const ALL_DATA_STREAMS: [Stream; 15] = {
-    let mut out = [Stream::SysStatus; 15];
+pub const ALL_DATA_STREAMS: [Stream; 16] = {
+    let mut out = [Stream::SysStatus; 16];
     let mut i = 1;
     while i < STREAMS.len() {
         out[i - 1] = STREAMS[i].0;

@@ -399,6 +399,7 @@ pub fn encode_stream(
         Stream::ServoOutputRaw => servo_output_raw(s, now_us),
         Stream::SystemTime => system_time(s, now_us),
         Stream::MissionCurrent => mission_current(s),
+        Stream::OrbitExecutionStatus => return super::navmodes::orbit_execution_status(s, now_us),
     })
 }
 

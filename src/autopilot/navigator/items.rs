@@ -186,7 +186,14 @@ impl Navigator {
                     }
                 }
             }
-            cmd::NAV_RETURN_TO_LAUNCH => self.start_rtl(c),
+            cmd::NAV_RETURN_TO_LAUNCH => {
+                // PX4: the mission ends here (item reached, mission finished) and the
+                // vehicle hands over to AUTO.RTL; hold until the caller switches.
+                self.reached(c);
+                self.set_state(MissionState::Complete);
+                self.rtl_handover = true;
+                self.step = Step::HoldHere;
+            }
             cmd::NAV_DELAY => {
                 let at = self.leg_from.unwrap_or_else(|| {
                     c.frame.to_geo(&guidance::braking_point(

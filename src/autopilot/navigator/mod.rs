@@ -26,6 +26,9 @@ pub mod guidance;
 mod items;
 pub mod params;
 pub mod point_mass;
+pub mod follow_target;
+pub mod orbit;
+pub mod rtl_cone;
 mod run;
 mod speed;
 
@@ -65,6 +68,10 @@ pub enum NavMode {
         speed_m_s: Option<f64>,
         yaw_rad: Option<f64>,
     },
+    /// Orbit a circle (DO_ORBIT, PX4 POSCTL.ORBIT; `orbit.rs`).
+    Orbit(orbit::OrbitSpec),
+    /// Follow the target of FOLLOW_TARGET messages (AUTO.FOLLOW_TARGET; `follow_target.rs`).
+    FollowTarget,
 }
 
 /// What happens when a climb is done.
@@ -137,6 +144,13 @@ enum Step {
     Landing { at: GeoPoint, start_alt_amsl_m: f64 },
     /// On the ground after a landing.
     Landed,
+    /// Orbit: flying the approach line `(from, to)` while `Some`, then around the circle.
+    Orbit {
+        spec: orbit::OrbitSpec,
+        approach: Option<(GeoPoint, GeoPoint)>,
+    },
+    /// Follow target; `hold` [m NED about home] while the target is lost.
+    Follow { hold: Option<Vec3> },
 }
 
 /// Per-tick view of the vehicle.
@@ -216,6 +230,10 @@ pub struct Navigator {
     sub_leg_k: u32,
     /// The current leg's ends in NED.
     leg_cache: Option<run::NedEnds>,
+    /// The follow-target estimate (`follow_target.rs`).
+    follow: follow_target::Follow,
+    /// A mission reached its NAV_RETURN_TO_LAUNCH item: the caller is to switch to RTL.
+    rtl_handover: bool,
 }
 
 impl Navigator {
@@ -247,6 +265,8 @@ impl Navigator {
             sub_leg_cache: None,
             sub_leg_k: 0,
             leg_cache: None,
+            follow: follow_target::Follow::default(),
+            rtl_handover: false,
         }
     }
 
@@ -313,6 +333,7 @@ impl Navigator {
             self.set_state(MissionState::Paused);
         }
         self.mode = mode;
+        self.rtl_handover = false;
         self.takeoff_done = false;
         self.finished_landing = false;
         let home = frame.home();
@@ -341,6 +362,8 @@ impl Navigator {
             }
             NavMode::Land { at } => self.start_land(&c, at),
             NavMode::ReturnToLaunch => self.start_rtl(&c),
+            NavMode::Orbit(spec) => self.start_orbit(spec, est, frame),
+            NavMode::FollowTarget => self.start_follow(),
             NavMode::Reposition {
                 target,
                 speed_m_s,
@@ -366,6 +389,12 @@ impl Navigator {
     /// The mode last set.
     pub fn mode(&self) -> NavMode {
         self.mode
+    }
+
+    /// True once after the mission reached a NAV_RETURN_TO_LAUNCH item: the mission is
+    /// complete and, as PX4 does, the caller hands over to AUTO.RTL.
+    pub fn take_rtl_handover(&mut self) -> bool {
+        std::mem::take(&mut self.rtl_handover)
     }
 
     /// Make item `seq` current (MISSION_SET_CURRENT); false when out of range. In a running
@@ -530,14 +559,28 @@ impl Navigator {
         }
     }
 
-    /// RTL from anywhere: climb to the return altitude (unless higher already or above
-    /// home), fly home, descend to `RTL_DESCEND_ALT`, land.
+    /// RTL from anywhere: climb to the return altitude of PX4's cone rule (`rtl_cone.rs`;
+    /// no climb when higher already or above home), fly home, descend to
+    /// `RTL_DESCEND_ALT`, land.
     fn start_rtl(&mut self, c: &Ctx) {
         self.touchdown_reported = false;
         self.still_since_us = None;
         let home = c.frame.home();
-        let ret_alt = (home.alt_amsl_m + self.cfg.rtl_return_alt_m).max(c.geo.alt_amsl_m);
         let dist_h = c.pos.xy().norm();
+        let rule = rtl_cone::ConeRule {
+            return_alt_m: self.cfg.rtl_return_alt_m,
+            cone_half_angle_deg: self.cfg.rtl_cone_ang_deg,
+            min_dist_m: self.cfg.rtl_min_dist_m,
+            acc_rad_m: self.cfg.acc_rad_m,
+        };
+        let ret_h = rule.return_height_m(dist_h, c.alt_rel_m());
+        let ret_alt = home.alt_amsl_m + ret_h;
+        if dist_h > self.cfg.acc_rad_m {
+            self.text(
+                6,
+                format!("RTL: start return at {ret_h:.0} m above home ({dist_h:.0} m away)"),
+            );
+        }
         if dist_h <= self.cfg.acc_rad_m {
             let above = GeoPoint {
                 alt_amsl_m: c.geo.alt_amsl_m,

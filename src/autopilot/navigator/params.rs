@@ -77,6 +77,10 @@ pub struct NavConfig {
     pub rtl_return_alt_m: f64,
     /// [m] `RTL_DESCEND_ALT`, above home.
     pub rtl_descend_alt_m: f64,
+    /// [deg] `RTL_CONE_ANG` (45 when not declared), 0 = no cone (`rtl_cone.rs`).
+    pub rtl_cone_ang_deg: f64,
+    /// [m] `RTL_MIN_DIST` (10 when not declared).
+    pub rtl_min_dist_m: f64,
     /// [m/s] `MPC_XY_CRUISE` (controller's; 10 when not declared).
     pub cruise_m_s: f64,
     /// [m/s] `MPC_Z_V_AUTO_UP`, else `MPC_Z_VEL_MAX_UP` (3 when neither is declared):
@@ -98,6 +102,8 @@ pub struct NavConfig {
     pub land_m_s: f64,
     /// [m/s²] `MPC_ACC_HOR` (3 when not declared): used for corner speeds and braking.
     pub acc_hor_m_s2: f64,
+    /// `FLW_TGT_*` (follow target).
+    pub follow: super::follow_target::FollowConfig,
 }
 
 /// The first declared of `names`, or `default`.
@@ -125,6 +131,8 @@ impl NavConfig {
             dist_1wp_m: or(p, "MIS_DIST_1WP", 900.0),
             rtl_return_alt_m: or(p, "RTL_RETURN_ALT", 60.0),
             rtl_descend_alt_m: or(p, "RTL_DESCEND_ALT", 30.0),
+            rtl_cone_ang_deg: or(p, "RTL_CONE_ANG", 45.0),
+            rtl_min_dist_m: or(p, "RTL_MIN_DIST", 10.0),
             cruise_m_s: or(p, "MPC_XY_CRUISE", 10.0).max(0.1),
             up_m_s: first_of(p, &["MPC_Z_V_AUTO_UP", "MPC_Z_VEL_MAX_UP"], 3.0).max(0.1),
             down_m_s: first_of(p, &["MPC_Z_V_AUTO_DN", "MPC_Z_VEL_MAX_DN"], 1.5).max(0.1),
@@ -133,6 +141,7 @@ impl NavConfig {
             xy_max_m_s: or(p, "MPC_XY_VEL_MAX", 12.0).max(0.1),
             land_m_s: or(p, "MPC_LAND_SPEED", 0.7).max(0.05),
             acc_hor_m_s2: or(p, "MPC_ACC_HOR", 3.0).max(0.1),
+            follow: super::follow_target::FollowConfig::from_params(p),
         }
     }
 }

@@ -296,6 +296,8 @@ impl Navigator {
                 })
             }
             Step::Landed => Some(FlightTask::Idle),
+            Step::Orbit { spec, approach } => Some(self.orbit_tick(c, spec, approach)),
+            Step::Follow { hold } => Some(self.follow_tick(c, hold)),
         }
     }
 
