@@ -59,8 +59,14 @@ pub fn follow_target(m: &FOLLOW_TARGET_DATA) -> Option<Setpoint> {
     if !ok {
         return None;
     }
-    let vel = (m.est_capabilities & CAP_VEL != 0 && m.vel.iter().all(|v| v.is_finite()))
-        .then(|| Vec3::new(f64::from(m.vel[0]), f64::from(m.vel[1]), f64::from(m.vel[2])));
+    let vel =
+        (m.est_capabilities & CAP_VEL != 0 && m.vel.iter().all(|v| v.is_finite())).then(|| {
+            Vec3::new(
+                f64::from(m.vel[0]),
+                f64::from(m.vel[1]),
+                f64::from(m.vel[2]),
+            )
+        });
     Some(Setpoint::FollowTarget(FollowTargetSample {
         at: GeoPoint {
             lat_deg,

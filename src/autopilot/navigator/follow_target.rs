@@ -52,7 +52,8 @@ pub const PARAMS: &[ParamDef] = &[
         min: -180.0,
         max: 180.0,
         unit: "deg",
-        description: "Follow target: angle from the target's course (0 front, 90 right, 180 behind)",
+        description:
+            "Follow target: angle from the target's course (0 front, 90 right, 180 behind)",
     },
     ParamDef {
         name: "FLW_TGT_RS",
@@ -61,7 +62,8 @@ pub const PARAMS: &[ParamDef] = &[
         min: 0.0,
         max: 1.0,
         unit: "",
-        description: "Follow target: estimator weight of the old estimate (lower = more responsive)",
+        description:
+            "Follow target: estimator weight of the old estimate (lower = more responsive)",
     },
     ParamDef {
         name: "FLW_TGT_ALT_M",
@@ -70,7 +72,8 @@ pub const PARAMS: &[ParamDef] = &[
         min: 0.0,
         max: 2.0,
         unit: "",
-        description: "Follow target altitude mode: 0 constant above home, 1 terrain, 2 track target",
+        description:
+            "Follow target altitude mode: 0 constant above home, 1 terrain, 2 track target",
     },
     ParamDef {
         name: "FLW_TGT_MAX_VEL",
@@ -79,7 +82,8 @@ pub const PARAMS: &[ParamDef] = &[
         min: 0.0,
         max: 20.0,
         unit: "m/s",
-        description: "Follow target: highest tangential speed around the target when the angle changes",
+        description:
+            "Follow target: highest tangential speed around the target when the angle changes",
     },
 ];
 
@@ -153,7 +157,12 @@ fn wrap_pi(a: f64) -> f64 {
 impl Navigator {
     /// A FOLLOW_TARGET sample arrived at `now_us` [µs]; `frame` is the navigator's frame
     /// about home.
-    pub fn follow_target_sample(&mut self, s: &FollowTargetSample, frame: &LocalFrame, now_us: u64) {
+    pub fn follow_target_sample(
+        &mut self,
+        s: &FollowTargetSample,
+        frame: &LocalFrame,
+        now_us: u64,
+    ) {
         let raw = frame.to_ned(&s.at);
         let f = &mut self.follow;
         let rs = self.cfg.follow.responsiveness;
@@ -228,7 +237,9 @@ impl Navigator {
             f.course_rad = Some(vt.y.atan2(vt.x));
         }
         // Initially the target "faces" away from the vehicle.
-        let course = *f.course_rad.get_or_insert(wrap_pi(here_bearing + std::f64::consts::PI));
+        let course = *f
+            .course_rad
+            .get_or_insert(wrap_pi(here_bearing + std::f64::consts::PI));
         let want = wrap_pi(course + cfg.angle_rad);
         let dt_s = f
             .tick_us

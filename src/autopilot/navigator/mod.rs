@@ -22,12 +22,12 @@
 //! The navigator knows nothing of arming: the commander decides when to call it.
 
 mod deferred;
+pub mod follow_target;
 pub mod guidance;
 mod items;
+pub mod orbit;
 pub mod params;
 pub mod point_mass;
-pub mod follow_target;
-pub mod orbit;
 pub mod rtl_cone;
 mod run;
 mod speed;

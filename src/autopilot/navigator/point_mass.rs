@@ -105,6 +105,15 @@ impl PointMass {
                     descent_m_s,
                 )
             }
+            FlightTask::Trajectory {
+                pos_ned_m,
+                vel_ned_m_s,
+                ..
+            } => {
+                let ff = vel_ned_m_s.unwrap_or_else(Vec3::zeros);
+                let fb = pos_ned_m.map_or_else(Vec3::zeros, |p| (p - self.pos) * k);
+                clamp_norm(ff + fb, 15.0)
+            }
             _ => Vec3::zeros(),
         };
         let dv = clamp_norm(v_des - self.vel, ACC_M_S2 * DT_S);
@@ -161,6 +170,10 @@ pub fn fly_mission(
     for _ in 0..n {
         let est = pm.est();
         let task = nav.update(&est, &frame, pm.t_us, &mut events);
+        if nav.take_rtl_handover() {
+            // As the autopilot does: the mission's RTL item hands over to AUTO.RTL.
+            nav.set_mode(NavMode::ReturnToLaunch, &pm.est(), &frame);
+        }
         let t_s = pm.t_us as f64 * 1e-6;
         for e in events.drain(..) {
             if let Event::MissionItemReached { seq } = e {

@@ -24,7 +24,8 @@ pub const PARAMS: &[ParamDef] = &[
         min: 0.0,
         max: 90.0,
         unit: "deg",
-        description: "Half-angle of the RTL altitude cone above home (0 = always climb to RTL_RETURN_ALT)",
+        description:
+            "Half-angle of the RTL altitude cone above home (0 = always climb to RTL_RETURN_ALT)",
     },
     ParamDef {
         name: "RTL_MIN_DIST",
@@ -33,7 +34,8 @@ pub const PARAMS: &[ParamDef] = &[
         min: 0.5,
         max: 1000.0,
         unit: "m",
-        description: "Within this horizontal distance of home the return altitude comes from RTL_CONE_ANG",
+        description:
+            "Within this horizontal distance of home the return altitude comes from RTL_CONE_ANG",
     },
 ];
 

@@ -6,6 +6,8 @@ use crate::autopilot::mission::MissionFrame;
 
 use super::point_mass::{PointMass, DT_S};
 
+mod navmodes;
+
 fn frame() -> LocalFrame {
     LocalFrame::new(GeoPoint {
         lat_deg: 44.289133,
@@ -89,6 +91,10 @@ impl Run {
         let mut ev = Vec::new();
         let est = self.pm.est();
         let task = self.nav.update(&est, &self.f, self.pm.t_us, &mut ev);
+        if self.nav.take_rtl_handover() {
+            // What the autopilot does: the mission's RTL item hands over to AUTO.RTL.
+            self.mode(NavMode::ReturnToLaunch);
+        }
         for e in ev {
             self.events.push((self.pm.t_us, e));
         }
@@ -307,13 +313,16 @@ fn every_item_type_is_stepped_through_and_reported() {
         item(cmd::CONDITION_DELAY, [s(1.5), None, None, None]),        // 13
         set_home,                                                      // 14
         item(cmd::DO_CHANGE_SPEED, [s(1.0), s(-2.0), None, None]),     // 15
-        item(cmd::NAV_RETURN_TO_LAUNCH, [None; 4]),                    // 16
+        // A leg after the condition, so that it is met in flight: the RTL item ends the
+        // mission at once (PX4 hands over to AUTO.RTL), skipping what is still held back.
+        wp(&f, 0.0, 40.0, 10.0),                    // 16
+        item(cmd::NAV_RETURN_TO_LAUNCH, [None; 4]), // 17
     ];
     crate::autopilot::mission::validate_mission(&items).unwrap();
     let mut r = Run::new(items);
     r.mode(NavMode::Mission);
     assert!(r.until(400.0, |r| r.nav.finished_landing()));
-    assert_eq!(r.reached(), (0..=16).collect::<Vec<u16>>());
+    assert_eq!(r.reached(), (0..=17).collect::<Vec<u16>>());
     // DO_CHANGE_SPEED 4 m/s applies to the leg that follows; -2 restores the default.
     let cruise_to_wp2 = r.tasks.iter().find_map(|t| match t {
         FlightTask::Line { cruise_m_s, .. } => Some(*cruise_m_s),
