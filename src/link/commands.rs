@@ -121,7 +121,7 @@ pub(super) fn lat_lon(c: &CmdIn) -> Result<(Option<f64>, Option<f64>), Refusal> 
 
 /// Altitude [m AMSL] from param 7 / z in the command's frame (COMMAND_INT frames 3/6 are
 /// relative to home; COMMAND_LONG and frames 0/5 are AMSL).
-pub(super) fn alt_amsl(c: &CmdIn, s: &VehicleStatus) -> Result<Option<f64>, Refusal> {
+fn alt_amsl(c: &CmdIn, s: &VehicleStatus) -> Result<Option<f64>, Refusal> {
     let Some(z) = opt_finite(c.p[6], "altitude")? else {
         return Ok(None);
     };
@@ -282,7 +282,7 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
         REQUEST_AUTOPILOT_CAPABILITIES => return Ok(Action::AutopilotVersion),
         GET_HOME_POSITION => return Ok(Action::HomePosition),
         INJECT_FAILURE => return Ok(Action::InjectFailure),
-        DO_ORBIT => super::navmodes::orbit_command(c, s)?,
+        DO_ORBIT => super::navmodes::orbit_command(c)?,
         _ => return Err((MavResult::MAV_RESULT_UNSUPPORTED, None)),
     };
     Ok(Action::Vehicle(cmd))

@@ -8,16 +8,18 @@ use crate::autopilot::navigator::orbit::{OrbitRequest, OrbitYaw};
 use crate::autopilot::status::VehicleStatus;
 use crate::Vec3;
 
-use super::commands::{alt_amsl, denied, lat_lon, opt_finite, CmdIn, Refusal};
+use super::commands::{denied, lat_lon, opt_finite, CmdIn, Refusal};
 
 /// ORBIT_YAW_BEHAVIOUR_UNCHANGED.
 const YAW_UNCHANGED: f64 = 5.0;
 
 /// MAV_CMD_DO_ORBIT: param 1 signed radius [m], 2 tangential velocity [m/s], 3
 /// ORBIT_YAW_BEHAVIOUR, 4 orbits (ignored, as PX4 does), 5/6 (x/y) centre, 7 (z) centre
-/// altitude; NaN / INT32_MAX = unset. Non-finite values and unknown yaw behaviours are
-/// refused here; the radius and speed limits are the autopilot's.
-pub fn orbit_command(c: &CmdIn, s: &VehicleStatus) -> Result<Command, Refusal> {
+/// altitude [m AMSL]; NaN / INT32_MAX = unset. As PX4 does, z is AMSL whatever the
+/// COMMAND_INT frame says (MAVSDK's `do_orbit` sends the absolute altitude in a
+/// GLOBAL_RELATIVE_ALT frame). Non-finite values and unknown yaw behaviours are refused
+/// here; the radius and speed limits are the autopilot's.
+pub fn orbit_command(c: &CmdIn) -> Result<Command, Refusal> {
     let radius_m = opt_finite(c.p[0], "orbit radius")?;
     let speed_m_s = opt_finite(c.p[1], "orbit velocity")?;
     let yaw = match opt_finite(c.p[2], "orbit yaw behaviour")? {
@@ -38,7 +40,7 @@ pub fn orbit_command(c: &CmdIn, s: &VehicleStatus) -> Result<Command, Refusal> {
         yaw,
         lat_deg,
         lon_deg,
-        alt_amsl_m: alt_amsl(c, s)?,
+        alt_amsl_m: opt_finite(c.p[6], "orbit altitude")?,
     }))
 }
 
@@ -110,8 +112,7 @@ mod tests {
 
     #[test]
     fn orbit_nan_is_unset_and_bad_values_are_refused() {
-        let s = super::super::test_status();
-        match orbit_command(&long([-15.0, 3.0, 3.0, 0.0, N, N, N]), &s).unwrap() {
+        match orbit_command(&long([-15.0, 3.0, 3.0, 0.0, N, N, N])).unwrap() {
             Command::Orbit(r) => {
                 assert_eq!(r.radius_m, Some(-15.0));
                 assert_eq!(r.speed_m_s, Some(3.0));
@@ -120,8 +121,20 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        match orbit_command(&long([N, N, 5.0, N, N, N, N]), &s).unwrap() {
+        match orbit_command(&long([N, N, 5.0, N, N, N, N])).unwrap() {
             Command::Orbit(r) => assert_eq!((r.radius_m, r.speed_m_s, r.yaw), (None, None, None)),
+            other => panic!("{other:?}"),
+        }
+        // COMMAND_INT: degE7 centre; z is AMSL even in a relative frame (PX4, MAVSDK).
+        let c = CmdIn {
+            int: Some((473_977_420, 85_455_940, 6)),
+            ..long([12.0, 3.0, 0.0, N, N, N, 302.0])
+        };
+        match orbit_command(&c).unwrap() {
+            Command::Orbit(r) => {
+                assert!((r.lat_deg.unwrap() - 47.397742).abs() < 1e-9);
+                assert_eq!(r.alt_amsl_m, Some(302.0));
+            }
             other => panic!("{other:?}"),
         }
         let inf = f32::INFINITY;
@@ -132,7 +145,7 @@ mod tests {
             [10.0, 1.0, 1.5, N, N, N, N],
             [10.0, 1.0, 0.0, N, 91.0, 8.0, N],
         ] {
-            let e = orbit_command(&long(p), &s).unwrap_err();
+            let e = orbit_command(&long(p)).unwrap_err();
             assert_eq!(e.0, MavResult::MAV_RESULT_DENIED, "{p:?}");
             assert!(e.1.is_some());
         }
