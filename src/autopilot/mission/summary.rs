@@ -8,8 +8,9 @@
 //! longer of its horizontal and vertical times; plus hold, loiter and NAV_DELAY times. A
 //! CONDITION_DELAY adds nothing (it holds back DO items, not the vehicle), and a NAV_DELAY
 //! until a UTC time of day counts 0 s (its wait depends on when the mission is flown;
-//! [`Summary::waits_for_utc`] says there is one). RTL climbs to 60 m above home
-//! (`RTL_RETURN_ALT` default), flies home and lands. DO_JUMPs are unrolled with their
+//! [`Summary::waits_for_utc`] says there is one). RTL climbs to the altitude of PX4's
+//! cone rule with the defaults (60 m, `RTL_RETURN_ALT`, farther than 10 m from home;
+//! the 45° cone within), flies home and lands. DO_JUMPs are unrolled with their
 //! repeat counts. Ground level is taken as home's altitude.
 
 use super::cmd;
@@ -174,7 +175,14 @@ pub fn summarize(home: Option<GeoPoint>, items: &[MissionItem]) -> Summary {
                 break;
             }
             cmd::NAV_RETURN_TO_LAUNCH => {
-                let z = p.pos.z.min(-RTL_ALT_M);
+                // PX4's cone rule with the default parameters (`navigator::rtl_cone`).
+                let rule = crate::autopilot::navigator::rtl_cone::ConeRule {
+                    return_alt_m: RTL_ALT_M,
+                    cone_half_angle_deg: 45.0,
+                    min_dist_m: 10.0,
+                    acc_rad_m: 2.0,
+                };
+                let z = -rule.return_height_m(p.pos.xy().norm(), -p.pos.z);
                 p.leg(Vec3::new(p.pos.x, p.pos.y, z), p.up_m_s);
                 p.leg(Vec3::new(0.0, 0.0, z), p.up_m_s);
                 p.land();
