@@ -32,8 +32,56 @@ fn last_custom_mode(b: &Bench) -> u32 {
         .expect("HEARTBEAT")
 }
 
+/// What a ground station sees, for the docs: HEARTBEAT mode changes (main/sub), STATUSTEXTs,
+/// MISSION_CURRENT state changes and items reached, with their simulated times.
+fn transcript(b: &Bench) -> String {
+    let mut out = Vec::new();
+    let (mut mode, mut state) = (None, None);
+    for r in &b.rx {
+        let t = r.at_us as f64 * 1e-6;
+        match &r.msg {
+            MavMessage::HEARTBEAT(h) if mode != Some(h.custom_mode) => {
+                mode = Some(h.custom_mode);
+                out.push(format!(
+                    "{t:7.2} s HEARTBEAT mode {}/{}",
+                    (h.custom_mode >> 16) & 0xFF,
+                    h.custom_mode >> 24
+                ));
+            }
+            MavMessage::MISSION_CURRENT(m) if state != Some(m.mission_state) => {
+                state = Some(m.mission_state);
+                out.push(format!(
+                    "{t:7.2} s MISSION_CURRENT seq {} {:?}",
+                    m.seq, m.mission_state
+                ));
+            }
+            MavMessage::MISSION_ITEM_REACHED(m) => {
+                out.push(format!("{t:7.2} s MISSION_ITEM_REACHED {}", m.seq))
+            }
+            MavMessage::STATUSTEXT(_) => {
+                for x in texts(std::slice::from_ref(r)) {
+                    out.push(format!("{t:7.2} s STATUSTEXT \"{x}\""));
+                }
+            }
+            _ => {}
+        }
+    }
+    out.join("\n")
+}
+
+/// Send a COMMAND_LONG and wait (a loaded host may take a few ms to deliver) for its ACK.
 fn command(b: &mut Bench, cmd: MavCmd, p: [f32; 7]) -> MavResult {
     b.send(&cmd_long(1, cmd, p, 0));
+    for _ in 0..200 {
+        let acked =
+            b.rx.iter()
+                .any(|r| matches!(&r.msg, MavMessage::COMMAND_ACK(a) if a.command == cmd));
+        if acked {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+        b.run(0.01);
+    }
     b.ack(cmd)
 }
 
@@ -229,6 +277,15 @@ fn follow_target_over_udp_follows_then_holds_when_the_target_goes_quiet() {
     b.run(5.0);
     let moved = (b.v.autopilot.status().pos_ned_m - held).norm();
     assert!(moved < 1.0, "moved {moved:.2} m while holding");
+    // Messages again: following again.
+    b.send(&follow_target(lat_t, lon_t, home_alt, 60_000));
+    b.run(1.0);
+    assert!(
+        texts(&b.rx).iter().any(|t| t.contains("target found")),
+        "{:?}",
+        texts(&b.rx)
+    );
+    eprintln!("follow target lost and found:\n{}", transcript(&b));
 }
 
 #[test]
@@ -282,6 +339,8 @@ fn mission_rtl_item_finishes_the_mission_and_hands_over_to_return_mode() {
     assert_eq!(reached, vec![0, 1]);
     b.run_until(200.0, |b| b.v.autopilot.landed() == LandedState::OnGround);
     assert!(b.v.autopilot.status().pos_ned_m.xy().norm() < 1.0);
+    b.run(3.0);
+    eprintln!("mission with RTL item:\n{}", transcript(&b));
 }
 
 /// Highest relative altitude [m] seen in GLOBAL_POSITION_INT.
