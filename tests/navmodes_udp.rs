@@ -23,13 +23,19 @@ fn ne_m(lat0: i32, lon0: i32, lat: i32, lon: i32) -> (f64, f64) {
 }
 
 fn last_custom_mode(b: &Bench) -> u32 {
-    b.rx.iter()
-        .rev()
-        .find_map(|r| match &r.msg {
-            MavMessage::HEARTBEAT(h) => Some(h.custom_mode),
-            _ => None,
-        })
-        .expect("HEARTBEAT")
+    b.last(|m| match m {
+        MavMessage::HEARTBEAT(h) => Some(h.custom_mode),
+        _ => None,
+    })
+    .expect("HEARTBEAT")
+}
+
+fn last_position(b: &Bench) -> GLOBAL_POSITION_INT_DATA {
+    b.last(|m| match m {
+        MavMessage::GLOBAL_POSITION_INT(g) => Some(g.clone()),
+        _ => None,
+    })
+    .expect("GLOBAL_POSITION_INT")
 }
 
 /// What a ground station sees, for the docs: HEARTBEAT mode changes (main/sub), STATUSTEXTs,
@@ -147,7 +153,7 @@ fn orbit_over_udp_reports_its_mode_and_status_and_holds_its_radius() {
         0x0103_0000,
         "POSCTL main mode, ORBIT sub mode"
     );
-    let status = b.rx.iter().rev().find_map(|r| match &r.msg {
+    let status = b.last(|m| match m {
         MavMessage::ORBIT_EXECUTION_STATUS(o) => Some(o.clone()),
         _ => None,
     });
@@ -243,14 +249,7 @@ fn follow_target_over_udp_follows_then_holds_when_the_target_goes_quiet() {
         b.send(&follow_target(lat_t, lon_t, home_alt, s * 1000));
         b.run(0.95);
     }
-    let g =
-        b.rx.iter()
-            .rev()
-            .find_map(|r| match &r.msg {
-                MavMessage::GLOBAL_POSITION_INT(g) => Some(g.clone()),
-                _ => None,
-            })
-            .unwrap();
+    let g = last_position(&b);
     let (tn, te) = ne_m(lat0, lon0, lat_t, lon_t);
     let (vn, ve) = ne_m(lat0, lon0, g.lat, g.lon);
     let (dn, de) = (vn - tn, ve - te);
@@ -298,15 +297,10 @@ fn mission_rtl_item_finishes_the_mission_and_hands_over_to_return_mode() {
         item(0, MavCmd::MAV_CMD_NAV_WAYPOINT, lat + d, lon, 15.0),
         item(1, MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0.0),
     ];
-    b.send(&MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-        target_system: 1,
-        target_component: 1,
-        count: items.len() as u16,
-        ..Default::default()
-    }));
-    for it in &items {
-        b.send(it);
-    }
+    assert_eq!(
+        b.upload(&items),
+        Some(MavMissionResult::MAV_MISSION_ACCEPTED)
+    );
     b.rx.clear();
     assert_eq!(
         command(&mut b, MavCmd::MAV_CMD_MISSION_START, [0.0; 7]),
@@ -320,14 +314,12 @@ fn mission_rtl_item_finishes_the_mission_and_hands_over_to_return_mode() {
     let here = b.v.autopilot.status().pos_ned_m;
     assert!(here.xy().norm() > 40.0, "{here}");
     assert_eq!(last_custom_mode(&b), 0x0504_0000);
-    let mc =
-        b.rx.iter()
-            .rev()
-            .find_map(|r| match &r.msg {
-                MavMessage::MISSION_CURRENT(m) => Some(m.clone()),
-                _ => None,
-            })
-            .unwrap();
+    let mc = b
+        .last(|m| match m {
+            MavMessage::MISSION_CURRENT(m) => Some(m.clone()),
+            _ => None,
+        })
+        .unwrap();
     assert_eq!(mc.mission_state, MissionState::MISSION_STATE_COMPLETE);
     let reached: Vec<u16> =
         b.rx.iter()

@@ -87,6 +87,31 @@ impl Bench {
         }
     }
 
+    /// Upload `items` (MISSION_ITEM_INT) without waiting for the requests (the vehicle
+    /// takes them in order) and return the MISSION_ACK's result.
+    pub fn upload(&mut self, items: &[MavMessage]) -> Option<MavMissionResult> {
+        self.rx.clear();
+        self.send(&MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+            target_system: 1,
+            target_component: 1,
+            count: items.len() as u16,
+            ..Default::default()
+        }));
+        for it in items {
+            self.send(it);
+        }
+        self.run(0.1);
+        self.last(|m| match m {
+            MavMessage::MISSION_ACK(a) => Some(a.mavtype),
+            _ => None,
+        })
+    }
+
+    /// The newest received message `pick` accepts, as `pick` maps it.
+    pub fn last<T>(&self, pick: impl Fn(&MavMessage) -> Option<T>) -> Option<T> {
+        self.rx.iter().rev().find_map(|r| pick(&r.msg))
+    }
+
     pub fn relative_alt_m(&self) -> Option<f64> {
         self.rx.iter().rev().find_map(|r| match &r.msg {
             MavMessage::GLOBAL_POSITION_INT(g) => Some(f64::from(g.relative_alt) / 1000.0),

@@ -112,7 +112,7 @@ pub struct FollowConfig {
 impl FollowConfig {
     /// Read from the parameters (undeclared ones take PX4's defaults).
     pub fn from_params(p: &ParamStore) -> Self {
-        let get = |n: &str, d: f64| p.index_of(n).and_then(|i| p.at(i)).map_or(d, |(_, v)| v);
+        let get = |n: &str, d: f64| super::params::or(p, n, d);
         Self {
             height_m: get("FLW_TGT_HT", 8.0),
             distance_m: get("FLW_TGT_DST", 8.0).max(0.1),

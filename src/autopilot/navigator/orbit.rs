@@ -152,7 +152,7 @@ pub struct OrbitLimits {
 impl OrbitLimits {
     /// Read from the parameters (undeclared ones take PX4's defaults).
     pub fn from_params(p: &ParamStore) -> Self {
-        let get = |n: &str, d: f64| p.index_of(n).and_then(|i| p.at(i)).map_or(d, |(_, v)| v);
+        let get = |n: &str, d: f64| super::params::or(p, n, d);
         Self {
             radius_max_m: get("MC_ORBIT_RAD_MAX", 1000.0),
             speed_max_m_s: get("MPC_XY_VEL_MAX", 12.0).max(0.1),

@@ -115,7 +115,7 @@ fn first_of(p: &ParamStore, names: &[&str], default: f64) -> f64 {
 }
 
 /// A parameter's value, or `default` when no module declares it.
-fn or(p: &ParamStore, name: &str, default: f64) -> f64 {
+pub(super) fn or(p: &ParamStore, name: &str, default: f64) -> f64 {
     p.index_of(name)
         .and_then(|i| p.at(i))
         .map_or(default, |(_, v)| v)

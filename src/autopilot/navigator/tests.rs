@@ -330,14 +330,7 @@ fn every_item_type_is_stepped_through_and_reported() {
     });
     assert_eq!(cruise_to_wp2, Some(4.0));
     // Payload items are logged.
-    let texts: Vec<&String> = r
-        .events
-        .iter()
-        .filter_map(|(_, e)| match e {
-            Event::Text { text, .. } => Some(text),
-            _ => None,
-        })
-        .collect();
+    let texts = r.texts();
     assert!(
         texts
             .iter()

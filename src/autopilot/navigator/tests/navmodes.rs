@@ -151,14 +151,7 @@ fn follow_target_keeps_behind_the_moving_target_and_holds_when_lost() {
     // Lost after 3 s without messages: holds.
     r.until(3.5, |_| false);
     assert!(matches!(r.tick(), FlightTask::Hold { .. }));
-    let texts: Vec<&String> = r
-        .events
-        .iter()
-        .filter_map(|(_, e)| match e {
-            Event::Text { text, .. } => Some(text),
-            _ => None,
-        })
-        .collect();
+    let texts = r.texts();
     assert!(
         texts.iter().any(|t| t.contains("Follow target lost")),
         "{texts:?}"
