@@ -226,10 +226,22 @@ fn follow_target(lat: i32, lon: i32, alt: f32, t_ms: u64) -> MavMessage {
 #[test]
 fn follow_target_over_udp_follows_then_holds_when_the_target_goes_quiet() {
     let mut b = Bench::new();
+    b.run(1.0);
+    // On the ground: DENIED with the reason.
+    let set_mode = MavCmd::MAV_CMD_DO_SET_MODE;
+    b.rx.clear();
+    assert_eq!(
+        command(&mut b, set_mode, [1.0, 4.0, 8.0, N, N, N, N]),
+        MavResult::MAV_RESULT_DENIED
+    );
+    assert!(
+        texts(&b.rx).iter().any(|t| t.contains("not flying")),
+        "{:?}",
+        texts(&b.rx)
+    );
     take_off(&mut b, 5.0);
     let (lat0, lon0) = b.home();
     let home_alt = b.v.autopilot.status().home.unwrap().alt_amsl_m as f32;
-    let set_mode = MavCmd::MAV_CMD_DO_SET_MODE;
     assert_eq!(
         command(&mut b, set_mode, [1.0, 4.0, 8.0, N, N, N, N]),
         MavResult::MAV_RESULT_ACCEPTED
