@@ -78,6 +78,9 @@ pub fn all() -> Vec<&'static ParamDef> {
         crate::autopilot::calibration::PARAMS,
         crate::autopilot::failsafe::PARAMS,
         crate::sim::sim_battery::PARAMS,
+        crate::autopilot::navigator::rtl_cone::PARAMS,
+        crate::autopilot::navigator::orbit::PARAMS,
+        crate::autopilot::navigator::follow_target::PARAMS,
     ];
     tables.iter().flat_map(|t| t.iter()).collect()
 }

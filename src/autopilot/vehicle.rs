@@ -22,6 +22,8 @@ use crate::world::sensors::SensorSample;
 use crate::world::Airframe;
 use crate::{Quat, Vec3};
 
+mod navmodes;
+
 /// MAV_SEVERITY values used in STATUSTEXT events.
 pub mod severity {
     pub const EMERGENCY: u8 = 0;
@@ -139,6 +141,7 @@ impl Autopilot {
             mission_current: 0,
             mission_count: 0,
             mission_state: MissionState::NoMission,
+            orbit: None,
             load: 0.0,
         };
         Self {
@@ -436,6 +439,11 @@ impl Autopilot {
                 .navigator
                 .update(&est, &self.nav_frame, self.now_us, &mut self.events);
             self.nav_task = translate(task, &self.home_offset_ned_m);
+            if self.navigator.take_rtl_handover() {
+                // The mission reached its RTL item: PX4 hands over to AUTO.RTL.
+                self.enter_mode(FlightMode::ReturnToLaunch);
+                return self.nav_update();
+            }
         }
         self.nav_task
     }
@@ -478,6 +486,7 @@ impl Autopilot {
             FlightMode::Hold => Some(NavMode::Loiter),
             FlightMode::ReturnToLaunch => Some(NavMode::ReturnToLaunch),
             FlightMode::Land => Some(NavMode::Land { at: None }),
+            FlightMode::FollowTarget => Some(NavMode::FollowTarget),
             _ => None,
         };
         if let Some(nav) = nav {
@@ -811,6 +820,7 @@ impl VehicleApi for Autopilot {
                 }
                 r
             }
+            Command::Orbit(req) => self.orbit_command(&req),
         };
         if result == CommandResult::Accepted && self.mode != mode_before {
             self.fs.user_took_over(); // PX4: a failsafe clears on a mode change
@@ -824,6 +834,10 @@ impl VehicleApi for Autopilot {
             Setpoint::Manual(_) => {
                 self.manual = Some((sp, now_us));
                 self.on_manual_input(now_us);
+            }
+            Setpoint::FollowTarget(t) => {
+                self.navigator
+                    .follow_target_sample(&t, &self.nav_frame, now_us)
             }
             _ => self.offboard = Some((sp, now_us)),
         }
@@ -882,6 +896,7 @@ impl Autopilot {
     /// Bring the snapshot's command-driven fields up to date at once, so a reply built
     /// right after a command or upload (MISSION_CURRENT, HEARTBEAT) tells the new truth.
     fn sync_status(&mut self) {
+        let orbit = self.orbit_report();
         let s = &mut self.status;
         s.armed = self.armed;
         s.mode = self.mode;
@@ -893,6 +908,7 @@ impl Autopilot {
         } else {
             self.navigator.mission_state()
         };
+        s.orbit = orbit;
     }
 
     /// Switch mode after the commander's checks.

@@ -13,6 +13,7 @@ use super::modes;
 
 /// MAV_CMD ids served.
 pub mod id {
+    pub const DO_ORBIT: u16 = 34;
     pub const NAV_LOITER_UNLIM: u16 = 17;
     pub const NAV_RETURN_TO_LAUNCH: u16 = 20;
     pub const NAV_LAND: u16 = 21;
@@ -81,7 +82,7 @@ fn opt(v: f32) -> Option<f64> {
 }
 
 /// A param that may be unset (NaN) but must be finite when set.
-fn opt_finite(v: f32, what: &str) -> Result<Option<f64>, Refusal> {
+pub(super) fn opt_finite(v: f32, what: &str) -> Result<Option<f64>, Refusal> {
     match opt(v) {
         Some(x) if !x.is_finite() => Err(denied(format!("{what} is not finite"))),
         o => Ok(o),
@@ -97,13 +98,13 @@ fn required(v: f32, what: &str) -> Result<f64, Refusal> {
     }
 }
 
-fn denied(text: String) -> Refusal {
+pub(super) fn denied(text: String) -> Refusal {
     (MavResult::MAV_RESULT_DENIED, Some(text))
 }
 
 /// Latitude/longitude [deg] of a command: COMMAND_INT x/y degE7 (INT32_MAX = unset), or
 /// COMMAND_LONG params 5/6 (NaN = unset). Out-of-range values are refused.
-fn lat_lon(c: &CmdIn) -> Result<(Option<f64>, Option<f64>), Refusal> {
+pub(super) fn lat_lon(c: &CmdIn) -> Result<(Option<f64>, Option<f64>), Refusal> {
     let (lat, lon) = match c.int {
         Some((x, y, _)) => (
             (x != i32::MAX).then(|| f64::from(x) * 1e-7),
@@ -302,6 +303,7 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
                 _ => return Err(denied("reboot/shutdown param1 must be 0..3".into())),
             })
         }
+        DO_ORBIT => super::navmodes::orbit_command(c)?,
         _ => return Err((MavResult::MAV_RESULT_UNSUPPORTED, None)),
     };
     Ok(Action::Vehicle(cmd))

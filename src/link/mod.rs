@@ -35,6 +35,7 @@ mod log_transfer;
 mod mission;
 mod mission_download;
 mod modes;
+mod navmodes;
 mod param;
 pub mod probe;
 mod serve_command;
@@ -168,6 +169,7 @@ pub(crate) fn test_status() -> crate::autopilot::status::VehicleStatus {
         mission_current: 0,
         mission_count: 0,
         mission_state: MissionState::NoMission,
+        orbit: None,
         load: 0.1,
     }
 }
