@@ -85,6 +85,7 @@ pub fn status() -> VehicleStatus {
         mission_count: 0,
         mission_state: MissionState::NoMission,
         load: 0.1,
+        geofence: Default::default(),
     }
 }
 

@@ -2,7 +2,7 @@
 //! link's tests implement it with a fake. No MAVLink types cross it.
 
 use crate::autopilot::command::{Command, CommandResult, Setpoint};
-use crate::autopilot::mission::{ItemError, MissionItem};
+use crate::autopilot::mission::{ItemError, ItemErrorKind, MissionItem, PlanKind};
 use crate::autopilot::params::{ParamError, ParamStore};
 use crate::autopilot::status::{Event, VehicleStatus};
 
@@ -27,8 +27,32 @@ pub trait VehicleApi {
     fn clear_mission(&mut self);
     /// Validate one item on its own (used per item during an upload).
     fn validate_item(&self, item: &MissionItem) -> Result<(), ItemError>;
+    /// The stored fence or rally items (empty where the vehicle keeps none).
+    fn plan_items(&self, _kind: PlanKind) -> &[MissionItem] {
+        &[]
+    }
+    /// Replace the stored fence or rally items with a complete upload (empty = clear),
+    /// checked as a whole first; on error nothing changes and the error names the item.
+    fn replace_plan_items(
+        &mut self,
+        _kind: PlanKind,
+        _items: Vec<MissionItem>,
+    ) -> Result<(), (u16, ItemError)> {
+        Err((0, unsupported_plan()))
+    }
+    /// Validate one fence or rally item on its own.
+    fn validate_plan_item(&self, _kind: PlanKind, _item: &MissionItem) -> Result<(), ItemError> {
+        Err(unsupported_plan())
+    }
     /// The current status snapshot.
     fn status(&self) -> &VehicleStatus;
     /// Take the events raised since the last call, oldest first.
     fn take_events(&mut self) -> Vec<Event>;
+}
+
+fn unsupported_plan() -> ItemError {
+    ItemError {
+        kind: ItemErrorKind::UnsupportedCommand,
+        reason: "fence and rally points not supported".into(),
+    }
 }

@@ -75,6 +75,7 @@ pub fn all() -> Vec<&'static ParamDef> {
         crate::autopilot::commander::PARAMS,
         crate::autopilot::control::PARAMS,
         crate::autopilot::navigator::PARAMS,
+        crate::autopilot::failsafe::geofence::PARAMS,
     ];
     tables.iter().flat_map(|t| t.iter()).collect()
 }

@@ -112,6 +112,17 @@ pub struct VehicleStatus {
     pub mission_state: MissionState,
     /// CPU load of this vehicle's share of the simulation, 0..1.
     pub load: f64,
+    /// Geofence state (SYS_STATUS MAV_SYS_STATUS_GEOFENCE bit).
+    pub geofence: GeofenceHealth,
+}
+
+/// The geofence as SYS_STATUS reports it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GeofenceHealth {
+    /// A fence is configured (uploaded areas or `GF_MAX_*` limits) and `GF_ACTION` ≠ 0.
+    pub enabled: bool,
+    /// The vehicle is outside it.
+    pub breached: bool,
 }
 
 /// Something that happened, for the link to report once (STATUSTEXT, MISSION_ITEM_REACHED,

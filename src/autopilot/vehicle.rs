@@ -7,7 +7,8 @@ use crate::autopilot::command::{Command, CommandResult, GeoPoint, Setpoint};
 use crate::autopilot::commander::{self, CommanderParams, CommanderState};
 use crate::autopilot::control::{Controller, FlightTask, StickMode};
 use crate::autopilot::estimator::Estimator;
-use crate::autopilot::mission::{self, ItemError, MissionItem};
+use crate::autopilot::failsafe::geofence::Geofence;
+use crate::autopilot::mission::{self, ItemError, MissionItem, PlanKind};
 use crate::autopilot::navigator::{NavMode, Navigator};
 use crate::autopilot::params::{ParamError, ParamStore};
 use crate::autopilot::status::{
@@ -84,6 +85,8 @@ pub struct Autopilot {
     battery_level: commander::BatteryLevel,
     /// The commander's parameters (re-read when the store changes).
     cp: CommanderParams,
+    /// Fence, rally points and the geofence monitor.
+    geofence: Geofence,
 }
 
 impl Autopilot {
@@ -125,6 +128,7 @@ impl Autopilot {
             mission_count: 0,
             mission_state: MissionState::NoMission,
             load: 0.0,
+            geofence: Default::default(),
         };
         Self {
             params_generation: params.generation(),
@@ -158,6 +162,7 @@ impl Autopilot {
             next_nav_us: 0,
             battery_level: commander::BatteryLevel::Ok,
             cp,
+            geofence: Geofence::default(),
         }
     }
 
@@ -183,6 +188,7 @@ impl Autopilot {
             self.set_home(self.frame.to_geo(&self.estimator.estimate().pos_ned_m));
         }
         self.battery_failsafe();
+        self.geofence_failsafe();
         self.last_task = self.choose_task();
         self.update_landed();
         let out = self
@@ -231,6 +237,7 @@ impl Autopilot {
         s.motor_cmd = self.motor_cmd;
         s.battery = self.battery;
         s.load = load;
+        s.geofence = self.geofence.health();
         self.sync_status();
     }
 
@@ -295,6 +302,29 @@ impl Autopilot {
     /// Flight termination latched?
     pub fn terminated(&self) -> bool {
         self.terminated
+    }
+
+    pub(crate) fn geofence_ref(&self) -> &Geofence {
+        &self.geofence
+    }
+
+    pub(crate) fn geofence_mut(&mut self) -> &mut Geofence {
+        &mut self.geofence
+    }
+
+    /// [µs] simulated time of the latest update.
+    pub(crate) fn now(&self) -> u64 {
+        self.now_us
+    }
+
+    /// The estimated position.
+    pub(crate) fn position(&self) -> GeoPoint {
+        self.frame.to_geo(&self.estimator.estimate().pos_ned_m)
+    }
+
+    /// The navigator's frame (about home).
+    pub(crate) fn nav_frame_ref(&self) -> &LocalFrame {
+        &self.nav_frame
     }
 
     pub(crate) fn set_terminated(&mut self) {
@@ -599,7 +629,12 @@ impl VehicleApi for Autopilot {
         let s = self.commander_state();
         let result = match cmd {
             Command::Arm { force } => {
-                let r = commander::check_arm(&s, force);
+                let mut r = commander::check_arm(&s, force);
+                if let (CommandResult::Accepted, false, Some(why)) =
+                    (&r, force, self.geofence_arm_check())
+                {
+                    r = CommandResult::Denied(why);
+                }
                 if r == CommandResult::Accepted && !self.armed {
                     self.arm();
                 }
@@ -730,6 +765,7 @@ impl VehicleApi for Autopilot {
 
     fn replace_mission(&mut self, items: Vec<MissionItem>) -> Result<(), (u16, ItemError)> {
         mission::validate_mission(&items)?;
+        self.geofence.check_mission(&items)?;
         let count = items.len() as u16;
         self.mission = items.clone();
         self.navigator.set_mission(items);
@@ -750,6 +786,25 @@ impl VehicleApi for Autopilot {
 
     fn validate_item(&self, item: &MissionItem) -> Result<(), ItemError> {
         mission::validate_item(item)
+    }
+
+    fn plan_items(&self, kind: PlanKind) -> &[MissionItem] {
+        self.geofence.items(kind)
+    }
+
+    fn replace_plan_items(
+        &mut self,
+        kind: PlanKind,
+        items: Vec<MissionItem>,
+    ) -> Result<(), (u16, ItemError)> {
+        self.geofence.replace(kind, items, &self.mission)?;
+        self.navigator
+            .set_rally_points(self.geofence.rally_points());
+        Ok(())
+    }
+
+    fn validate_plan_item(&self, kind: PlanKind, item: &MissionItem) -> Result<(), ItemError> {
+        Geofence::validate_item(kind, item)
     }
 
     fn status(&self) -> &VehicleStatus {

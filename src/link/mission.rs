@@ -1,11 +1,12 @@
-//! Mission protocol (mission_type MISSION): upload with per-item re-requests and timeout
-//! on the simulated clock, download, clear, set current. The stored mission is replaced
-//! only through `VehicleApi::replace_mission` once a whole upload has arrived and
-//! validated; a failed or abandoned upload leaves it untouched. FENCE and RALLY are
-//! answered as unsupported (upload) or empty (download).
+//! Mission protocol (mission_type MISSION, FENCE and RALLY): upload with per-item
+//! re-requests and timeout on the simulated clock, download, clear, set current. The
+//! stored mission (fence, rally points) is replaced only through
+//! `VehicleApi::replace_mission` (`replace_plan_items`) once a whole upload has arrived
+//! and validated; a failed or abandoned upload leaves it untouched. One upload at a time,
+//! of any type.
 
 use crate::autopilot::api::VehicleApi;
-use crate::autopilot::mission::{ItemError, ItemErrorKind, MissionFrame, MissionItem};
+use crate::autopilot::mission::{ItemError, ItemErrorKind, MissionFrame, MissionItem, PlanKind};
 use mavlink::dialects::common::*;
 use mavlink::Message;
 
@@ -22,6 +23,7 @@ const MAX_SEQ_ERRORS: u8 = 5;
 
 struct Upload {
     client: Client,
+    mission_type: MavMissionType,
     count: u16,
     items: Vec<MissionItem>,
     last_request_us: u64,
@@ -48,13 +50,41 @@ fn ack(to: &Client, result: MavMissionResult, mission_type: MavMissionType) -> M
     })
 }
 
-fn request(to: &Client, seq: u16) -> MavMessage {
+fn request(to: &Client, seq: u16, mission_type: MavMissionType) -> MavMessage {
     MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
         seq,
         target_system: to.sysid,
         target_component: to.compid,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        mission_type,
     })
+}
+
+/// The plan kind of a mission type: `Ok(None)` = the mission, `Err` = a type not served.
+fn plan_kind(t: MavMissionType) -> Result<Option<PlanKind>, ()> {
+    match t {
+        MavMissionType::MAV_MISSION_TYPE_MISSION => Ok(None),
+        MavMissionType::MAV_MISSION_TYPE_FENCE => Ok(Some(PlanKind::Fence)),
+        MavMissionType::MAV_MISSION_TYPE_RALLY => Ok(Some(PlanKind::Rally)),
+        _ => Err(()),
+    }
+}
+
+/// What an upload of this type is called in STATUSTEXTs.
+fn noun(t: MavMissionType) -> &'static str {
+    match t {
+        MavMissionType::MAV_MISSION_TYPE_FENCE => "fence",
+        MavMissionType::MAV_MISSION_TYPE_RALLY => "rally",
+        _ => "mission",
+    }
+}
+
+/// The stored items of a type (empty for types not served).
+fn stored(t: MavMissionType, v: &impl VehicleApi) -> &[MissionItem] {
+    match plan_kind(t) {
+        Ok(None) => v.mission(),
+        Ok(Some(k)) => v.plan_items(k),
+        Err(()) => &[],
+    }
 }
 
 /// MAV_MISSION_RESULT for an item error.
@@ -64,6 +94,7 @@ pub fn mission_result(e: &ItemError) -> MavMissionResult {
         ItemErrorKind::UnsupportedCommand => MAV_MISSION_UNSUPPORTED,
         ItemErrorKind::UnsupportedFrame => MAV_MISSION_UNSUPPORTED_FRAME,
         ItemErrorKind::InvalidSequence => MAV_MISSION_INVALID_SEQUENCE,
+        ItemErrorKind::Geofence => MAV_MISSION_ERROR,
         ItemErrorKind::InvalidParam(n) => match n {
             1 => MAV_MISSION_INVALID_PARAM1,
             2 => MAV_MISSION_INVALID_PARAM2,
@@ -208,7 +239,7 @@ impl MissionProtocol {
         net: &mut Transport,
         v: &mut impl VehicleApi,
     ) {
-        if m.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+        let Ok(kind) = plan_kind(m.mission_type) else {
             net.send_to(
                 &from,
                 &ack(
@@ -218,7 +249,7 @@ impl MissionProtocol {
                 ),
             );
             return;
-        }
+        };
         if let Some(u) = &self.upload {
             if u.client != from {
                 net.send_to(
@@ -253,7 +284,13 @@ impl MissionProtocol {
             return;
         }
         if m.count == 0 {
-            v.clear_mission();
+            match kind {
+                None => v.clear_mission(),
+                Some(k) => {
+                    // Clearing a fence or the rally points cannot fail.
+                    let _ = v.replace_plan_items(k, Vec::new());
+                }
+            }
             net.send_to(
                 &from,
                 &ack(
@@ -266,13 +303,14 @@ impl MissionProtocol {
         }
         self.upload = Some(Upload {
             client: from,
+            mission_type: m.mission_type,
             count: m.count,
             items: Vec::with_capacity(usize::from(m.count)),
             last_request_us: now_us,
             retries: 0,
             seq_errors: 0,
         });
-        net.send_to(&from, &request(&from, 0));
+        net.send_to(&from, &request(&from, 0, m.mission_type));
     }
 
     /// MISSION_ITEM_INT / MISSION_ITEM during an upload.
@@ -292,7 +330,7 @@ impl MissionProtocol {
             }
             return;
         };
-        if u.client != from || w.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+        if u.client != from || w.mission_type != u.mission_type {
             return;
         }
         let expected = u.items.len() as u16;
@@ -314,15 +352,22 @@ impl MissionProtocol {
                         w.mission_type,
                     ),
                 );
-                net.send_text_to(&c, 4, "mission upload failed: items out of sequence");
+                let text = format!("{} upload failed: items out of sequence", noun(w.mission_type));
+                net.send_text_to(&c, 4, &text);
             } else {
                 u.last_request_us = now_us;
-                net.send_to(&from, &request(&from, expected));
+                net.send_to(&from, &request(&from, expected, w.mission_type));
             }
             return;
         }
+        let kind = plan_kind(u.mission_type).ok().flatten();
         let item = w.to_item().and_then(|it| {
-            v.validate_item(&it).map(|_| it).map_err(|e| ItemError {
+            match kind {
+                None => v.validate_item(&it),
+                Some(k) => v.validate_plan_item(k, &it),
+            }
+            .map(|_| it)
+            .map_err(|e| ItemError {
                 reason: format!("item {}: {}", w.seq, e.reason),
                 ..e
             })
@@ -332,23 +377,28 @@ impl MissionProtocol {
                 self.upload = None;
                 self.done = Some((from, w.seq, mission_result(&e)));
                 net.send_to(&from, &ack(&from, mission_result(&e), w.mission_type));
-                net.send_text_to(&from, 4, &format!("mission rejected: {e}"));
+                let text = format!("{} rejected: {e}", noun(w.mission_type));
+                net.send_text_to(&from, 4, &text);
             }
             Ok(it) => {
                 u.items.push(it);
                 u.retries = 0;
                 u.last_request_us = now_us;
                 if u.items.len() < usize::from(u.count) {
-                    net.send_to(&from, &request(&from, u.items.len() as u16));
+                    net.send_to(&from, &request(&from, u.items.len() as u16, w.mission_type));
                     return;
                 }
                 let Some(done) = self.upload.take() else {
                     return;
                 };
-                let result = match v.replace_mission(done.items) {
+                let replaced = match kind {
+                    None => v.replace_mission(done.items),
+                    Some(k) => v.replace_plan_items(k, done.items),
+                };
+                let result = match replaced {
                     Ok(()) => MavMissionResult::MAV_MISSION_ACCEPTED,
                     Err((seq, e)) => {
-                        let text = format!("mission rejected at item {seq}: {e}");
+                        let text = format!("{} rejected at item {seq}: {e}", noun(w.mission_type));
                         net.send_text_to(&from, 4, &text);
                         mission_result(&e)
                     }
@@ -367,6 +417,7 @@ impl MissionProtocol {
         if now_us < u.last_request_us + RETRY_US {
             return;
         }
+        let mission_type = u.mission_type;
         if u.retries >= MAX_RETRIES {
             let c = u.client;
             let seq = u.items.len();
@@ -376,23 +427,26 @@ impl MissionProtocol {
                 &ack(
                     &c,
                     MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
-                    MavMissionType::MAV_MISSION_TYPE_MISSION,
+                    mission_type,
                 ),
             );
             net.send_text_to(
                 &c,
                 4,
-                &format!("mission upload timed out waiting for item {seq}"),
+                &format!(
+                    "{} upload timed out waiting for item {seq}",
+                    noun(mission_type)
+                ),
             );
             return;
         }
         u.retries += 1;
         u.last_request_us = now_us;
         let (c, seq) = (u.client, u.items.len() as u16);
-        net.send_to(&c, &request(&c, seq));
+        net.send_to(&c, &request(&c, seq, mission_type));
     }
 
-    /// MISSION_REQUEST_LIST: answer with the count (0 for FENCE/RALLY).
+    /// MISSION_REQUEST_LIST: answer with the count of the stored items of that type.
     pub fn on_request_list(
         &self,
         from: Client,
@@ -400,11 +454,7 @@ impl MissionProtocol {
         net: &mut Transport,
         v: &impl VehicleApi,
     ) {
-        let count = if mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
-            v.mission().len() as u16
-        } else {
-            0
-        };
+        let count = stored(mission_type, v).len() as u16;
         net.send_to(
             &from,
             &MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
@@ -427,11 +477,8 @@ impl MissionProtocol {
         net: &mut Transport,
         v: &impl VehicleApi,
     ) {
-        let items = v.mission();
-        let Some(it) = items
-            .get(usize::from(seq))
-            .filter(|_| mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION)
-        else {
+        let items = stored(mission_type, v);
+        let Some(it) = items.get(usize::from(seq)) else {
             net.send_to(
                 &from,
                 &ack(
@@ -442,7 +489,10 @@ impl MissionProtocol {
             );
             return;
         };
-        let current = u8::from(v.status().mission_current == seq);
+        let current = u8::from(
+            mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION
+                && v.status().mission_current == seq,
+        );
         let (p1, p2, p3, p4) = (
             p32(it.params[0]),
             p32(it.params[1]),
@@ -499,11 +549,18 @@ impl MissionProtocol {
         net: &mut Transport,
         v: &mut impl VehicleApi,
     ) {
-        if matches!(
-            mission_type,
-            MavMissionType::MAV_MISSION_TYPE_MISSION | MavMissionType::MAV_MISSION_TYPE_ALL
-        ) {
+        let all = mission_type == MavMissionType::MAV_MISSION_TYPE_ALL;
+        if all || mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
             v.clear_mission();
+        }
+        for (t, k) in [
+            (MavMissionType::MAV_MISSION_TYPE_FENCE, PlanKind::Fence),
+            (MavMissionType::MAV_MISSION_TYPE_RALLY, PlanKind::Rally),
+        ] {
+            if all || mission_type == t {
+                // Clearing cannot fail; a vehicle without fences has nothing to clear.
+                let _ = v.replace_plan_items(k, Vec::new());
+            }
         }
         net.send_to(
             &from,
@@ -533,15 +590,16 @@ pub fn on_unparsed_item(
     } else {
         MavMissionResult::MAV_MISSION_UNSUPPORTED
     };
+    let mission_type = u.mission_type;
     p.upload = None;
-    net.send_to(
-        &from,
-        &ack(&from, result, MavMissionType::MAV_MISSION_TYPE_MISSION),
-    );
+    net.send_to(&from, &ack(&from, result, mission_type));
     net.send_text_to(
         &from,
         4,
-        &format!("mission rejected: command {cmd} or its frame unknown"),
+        &format!(
+            "{} rejected: command {cmd} or its frame unknown",
+            noun(mission_type)
+        ),
     );
 }
 

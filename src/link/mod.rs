@@ -154,6 +154,7 @@ pub(crate) fn test_status() -> crate::autopilot::status::VehicleStatus {
         mission_count: 0,
         mission_state: MissionState::NoMission,
         load: 0.1,
+        geofence: Default::default(),
     }
 }
 

@@ -22,6 +22,9 @@ const SENSORS_PRESENT: u32 = 0x1 // gyro
     | 0x0200_0000 // battery
     | 0x1000_0000; // pre-arm check
 
+/// MAV_SYS_STATUS_GEOFENCE.
+const GEOFENCE: u32 = 0x10_0000;
+
 /// MAVLink time_boot_ms from sim µs (wraps after 49 days, as on the wire).
 #[inline]
 fn boot_ms(now_us: u64) -> u32 {
@@ -85,10 +88,19 @@ pub fn sys_status(s: &VehicleStatus, errors_comm: u16) -> MavMessage {
     if s.armable || s.armed {
         health |= 0x1000_0000;
     }
+    // MAV_SYS_STATUS_GEOFENCE: present and enabled while a fence is armed (GF_ACTION ≠ 0
+    // and something to check), healthy unless breached (PX4 reports it so).
+    let mut present = SENSORS_PRESENT;
+    if s.geofence.enabled {
+        present |= GEOFENCE;
+        if !s.geofence.breached {
+            health |= GEOFENCE;
+        }
+    }
     let b = &s.battery;
     MavMessage::SYS_STATUS(SYS_STATUS_DATA {
-        onboard_control_sensors_present: MavSysStatusSensor::from_bits_retain(SENSORS_PRESENT),
-        onboard_control_sensors_enabled: MavSysStatusSensor::from_bits_retain(SENSORS_PRESENT),
+        onboard_control_sensors_present: MavSysStatusSensor::from_bits_retain(present),
+        onboard_control_sensors_enabled: MavSysStatusSensor::from_bits_retain(present),
         onboard_control_sensors_health: MavSysStatusSensor::from_bits_retain(health),
         load: (s.load.clamp(0.0, 1.0) * 1000.0) as u16,
         voltage_battery: (b.voltage_v * 1000.0).clamp(0.0, 65534.0) as u16,
@@ -466,7 +478,9 @@ pub fn autopilot_version(sysid: u8) -> MavMessage {
         | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
         | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
         | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
-        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MAVLINK2;
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MISSION_RALLY;
     // PARAM_FLOAT (bit 1) is deprecated in the dialect; set it by value.
     let caps = MavProtocolCapability::from_bits_retain(caps.bits() | 0x2);
     // Version 1.15.0, release type "official" (0xFF), as PX4 packs it.
@@ -608,7 +622,7 @@ mod tests {
         let MavMessage::AUTOPILOT_VERSION(v) = autopilot_version(1) else {
             panic!()
         };
-        assert_eq!(v.capabilities.bits(), 0x21DF);
+        assert_eq!(v.capabilities.bits(), 0xE1DF);
         assert_eq!(v.flight_sw_version, 0x010F_00FF);
     }
 }

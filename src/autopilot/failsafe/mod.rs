@@ -9,6 +9,7 @@
 //! simulated world's state.
 
 pub mod battery;
+pub mod geofence;
 
 use crate::autopilot::navigator::NavMode;
 use crate::autopilot::status::{FlightMode, LandedState};

@@ -87,6 +87,9 @@ pub enum ItemErrorKind {
     /// A reference to another item (DO_JUMP target) is out of the mission
     /// (MAV_MISSION_INVALID_SEQUENCE).
     InvalidSequence,
+    /// A position or leg violates the stored geofence (MAV_MISSION_ERROR, as PX4 refuses
+    /// an infeasible mission with a generic error).
+    Geofence,
 }
 
 impl std::fmt::Display for ItemError {

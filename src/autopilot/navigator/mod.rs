@@ -34,7 +34,7 @@ pub use params::{NavConfig, PARAMS};
 use crate::autopilot::command::GeoPoint;
 use crate::autopilot::control::FlightTask;
 use crate::autopilot::mission::sequence::JumpCounters;
-use crate::autopilot::mission::{cmd, MissionItem};
+use crate::autopilot::mission::{cmd, rally, MissionItem};
 use crate::autopilot::params::ParamStore;
 use crate::autopilot::status::{Event, MissionState};
 use crate::autopilot::StateEstimate;
@@ -216,6 +216,10 @@ pub struct Navigator {
     sub_leg_k: u32,
     /// The current leg's ends in NED.
     leg_cache: Option<run::NedEnds>,
+    /// Rally points (lat_deg, lon_deg) a return may go to instead of home.
+    rally: Vec<(f64, f64)>,
+    /// The current return's destination (home or a rally point), chosen as it starts.
+    rtl_dest: Option<GeoPoint>,
 }
 
 impl Navigator {
@@ -246,6 +250,8 @@ impl Navigator {
             pending: Vec::with_capacity(16),
             sub_leg_cache: None,
             sub_leg_k: 0,
+            rally: Vec::new(),
+            rtl_dest: None,
             leg_cache: None,
         }
     }
@@ -261,6 +267,17 @@ impl Navigator {
     /// The values in use.
     pub fn config(&self) -> &NavConfig {
         &self.cfg
+    }
+
+    /// Set the rally points (lat_deg, lon_deg) returns choose from (`RTL_TYPE` 0: the
+    /// closest of home and these). A return under way keeps its destination.
+    pub fn set_rally_points(&mut self, points: Vec<(f64, f64)>) {
+        self.rally = points;
+    }
+
+    /// Where the current (or last) return goes: home or a rally point.
+    pub fn rtl_destination(&self) -> Option<GeoPoint> {
+        self.rtl_dest
     }
 
     /// Replace the stored mission (already validated). Current item becomes 0; jump
@@ -530,18 +547,21 @@ impl Navigator {
         }
     }
 
-    /// RTL from anywhere: climb to the return altitude (unless higher already or above
-    /// home), fly home, descend to `RTL_DESCEND_ALT`, land.
+    /// RTL from anywhere: choose the destination (home or the closest rally point,
+    /// `RTL_TYPE` 0), climb to the return altitude (unless higher already or above the
+    /// destination), fly there, descend to `RTL_DESCEND_ALT`, land.
     fn start_rtl(&mut self, c: &Ctx) {
         self.touchdown_reported = false;
         self.still_since_us = None;
         let home = c.frame.home();
+        let dest = rally::destination((c.geo.lat_deg, c.geo.lon_deg), home, &self.rally);
+        self.rtl_dest = Some(dest);
         let ret_alt = (home.alt_amsl_m + self.cfg.rtl_return_alt_m).max(c.geo.alt_amsl_m);
-        let dist_h = c.pos.xy().norm();
+        let dist_h = (c.pos.xy() - c.frame.to_ned(&dest).xy()).norm();
         if dist_h <= self.cfg.acc_rad_m {
             let above = GeoPoint {
                 alt_amsl_m: c.geo.alt_amsl_m,
-                ..home
+                ..dest
             };
             self.step = self.rtl_descend(c, above);
         } else if c.geo.alt_amsl_m < ret_alt - self.cfg.alt_rad_m {
@@ -553,7 +573,7 @@ impl Navigator {
 
     /// RTL leg home at `from`'s altitude.
     fn rtl_return(&self, c: &Ctx, from: GeoPoint) -> Step {
-        let home = c.frame.home();
+        let home = self.rtl_dest.unwrap_or_else(|| c.frame.home());
         let to = GeoPoint {
             alt_amsl_m: from.alt_amsl_m,
             ..home
@@ -573,7 +593,7 @@ impl Navigator {
 
     /// RTL above home at `at`: descend to `RTL_DESCEND_ALT` when higher, else land.
     fn rtl_descend(&self, c: &Ctx, at: GeoPoint) -> Step {
-        let home = c.frame.home();
+        let home = self.rtl_dest.unwrap_or_else(|| c.frame.home());
         let descend_alt = home.alt_amsl_m + self.cfg.rtl_descend_alt_m;
         if at.alt_amsl_m > descend_alt + self.cfg.alt_rad_m {
             Step::Fly {

@@ -111,7 +111,7 @@ fn field_of(kind: ItemErrorKind) -> &'static str {
         ItemErrorKind::InvalidParam(3) => "param3",
         ItemErrorKind::InvalidParam(4) => "param4",
         ItemErrorKind::InvalidParam(5) => "latitude",
-        ItemErrorKind::InvalidParam(6) => "longitude",
+        ItemErrorKind::InvalidParam(6) | ItemErrorKind::Geofence => "longitude",
         ItemErrorKind::InvalidParam(_) => "altitude",
     }
 }
