@@ -462,7 +462,27 @@ fn second_client_is_denied_while_an_upload_runs() {
 #[test]
 fn fence_rally_clear_and_empty_upload() {
     let mut h = Harness::udpin(1);
+    // FENCE uploads run the same protocol; this fake vehicle keeps no fence, so the first
+    // item is refused (the real vehicle's fence protocol: tests/fence_rally.rs).
     let rx = h.exchange(0, &count_msg(3, MavMissionType::MAV_MISSION_TYPE_FENCE));
+    let req = rx.iter().find_map(|r| match &r.msg {
+        MavMessage::MISSION_REQUEST_INT(m) => Some((m.seq, m.mission_type)),
+        _ => None,
+    });
+    assert_eq!(req, Some((0, MavMissionType::MAV_MISSION_TYPE_FENCE)));
+    let mut vertex = item_int(
+        0,
+        MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+        MavFrame::MAV_FRAME_GLOBAL_INT,
+        45.0,
+        15.0,
+        0.0,
+    );
+    if let MavMessage::MISSION_ITEM_INT(m) = &mut vertex {
+        m.mission_type = MavMissionType::MAV_MISSION_TYPE_FENCE;
+        m.param1 = 3.0;
+    }
+    let rx = h.exchange(0, &vertex);
     assert_eq!(
         mission_acks(&rx),
         vec![MavMissionResult::MAV_MISSION_UNSUPPORTED]

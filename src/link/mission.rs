@@ -352,7 +352,10 @@ impl MissionProtocol {
                         w.mission_type,
                     ),
                 );
-                let text = format!("{} upload failed: items out of sequence", noun(w.mission_type));
+                let text = format!(
+                    "{} upload failed: items out of sequence",
+                    noun(w.mission_type)
+                );
                 net.send_text_to(&c, 4, &text);
             } else {
                 u.last_request_us = now_us;

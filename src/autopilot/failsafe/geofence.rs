@@ -201,7 +201,11 @@ impl Autopilot {
         let configured = !self.geofence_ref().fence.is_empty()
             || params.get("GF_MAX_HOR_DIST") > 0.0
             || params.get("GF_MAX_VER_DIST") > 0.0;
-        let why = if configured { self.geofence_breach() } else { None };
+        let why = if configured {
+            self.geofence_breach()
+        } else {
+            None
+        };
         self.geofence_mut().health = GeofenceHealth {
             enabled: configured && act.is_some(),
             breached: why.is_some(),
@@ -210,7 +214,8 @@ impl Autopilot {
             self.geofence_mut().breached = false;
             return;
         };
-        let flying = self.armed() && self.landed() != crate::autopilot::status::LandedState::OnGround;
+        let flying =
+            self.armed() && self.landed() != crate::autopilot::status::LandedState::OnGround;
         match why {
             Some(why) if flying && !self.geofence_ref().breached => {
                 self.geofence_mut().breached = true;
@@ -276,7 +281,15 @@ mod tests {
         let circle = MissionItem::from_params(
             fence::CIRCLE_INCLUSION,
             MissionFrame::Global,
-            [Some(100.0), None, None, None, Some(47.0), Some(8.0), Some(0.0)],
+            [
+                Some(100.0),
+                None,
+                None,
+                None,
+                Some(47.0),
+                Some(8.0),
+                Some(0.0),
+            ],
             true,
         );
         let mission = vec![

@@ -148,7 +148,12 @@ pub(crate) fn check_lat_lon(it: &MissionItem) -> Result<(), ItemError> {
                 format!("latitude {l} outside -90..90"),
             ))
         }
-        None => return Err(bad(ItemErrorKind::InvalidParam(5), "latitude missing".into())),
+        None => {
+            return Err(bad(
+                ItemErrorKind::InvalidParam(5),
+                "latitude missing".into(),
+            ))
+        }
     }
     match it.lon_deg {
         Some(l) if (-180.0..=180.0).contains(&l) => Ok(()),
@@ -156,7 +161,10 @@ pub(crate) fn check_lat_lon(it: &MissionItem) -> Result<(), ItemError> {
             ItemErrorKind::InvalidParam(6),
             format!("longitude {l} outside -180..180"),
         )),
-        None => Err(bad(ItemErrorKind::InvalidParam(6), "longitude missing".into())),
+        None => Err(bad(
+            ItemErrorKind::InvalidParam(6),
+            "longitude missing".into(),
+        )),
     }
 }
 
@@ -386,9 +394,7 @@ fn leg_within(s: &Shape, a: P2, b: P2) -> bool {
     match s {
         // A circle is convex: both ends inside is enough.
         Shape::Circle(..) => shape_contains(s, a) && shape_contains(s, b),
-        Shape::Polygon(v) => {
-            shape_contains(s, a) && shape_contains(s, b) && !crosses_edge(v, a, b)
-        }
+        Shape::Polygon(v) => shape_contains(s, a) && shape_contains(s, b) && !crosses_edge(v, a, b),
     }
 }
 
@@ -396,9 +402,7 @@ fn leg_within(s: &Shape, a: P2, b: P2) -> bool {
 fn leg_touches(s: &Shape, a: P2, b: P2) -> bool {
     match s {
         Shape::Circle(c, r) => segment_point_dist(a, b, *c) <= *r,
-        Shape::Polygon(v) => {
-            shape_contains(s, a) || shape_contains(s, b) || crosses_edge(v, a, b)
-        }
+        Shape::Polygon(v) => shape_contains(s, a) || shape_contains(s, b) || crosses_edge(v, a, b),
     }
 }
 
@@ -425,7 +429,10 @@ fn flown_position(it: &MissionItem) -> Option<(f64, f64)> {
     use super::cmd;
     if !matches!(
         it.command,
-        cmd::NAV_WAYPOINT | cmd::NAV_LOITER_UNLIM | cmd::NAV_LOITER_TIME | cmd::NAV_LAND
+        cmd::NAV_WAYPOINT
+            | cmd::NAV_LOITER_UNLIM
+            | cmd::NAV_LOITER_TIME
+            | cmd::NAV_LAND
             | cmd::NAV_TAKEOFF
     ) {
         return None;
@@ -457,7 +464,9 @@ pub fn check_mission(fence: &Fence, mission: &[MissionItem]) -> Result<(), (u16,
         };
         if let Err((v, leg)) = r {
             let reason = match (leg, prev) {
-                (true, Some((j, _))) => format!("leg from item {j} to item {i} leaves the geofence ({v})"),
+                (true, Some((j, _))) => {
+                    format!("leg from item {j} to item {i} leaves the geofence ({v})")
+                }
                 _ => format!("position {v}"),
             };
             return Err((
@@ -482,7 +491,15 @@ mod tests {
         MissionItem::from_params(
             cmd,
             MissionFrame::Global,
-            [Some(n as f64), None, None, None, Some(lat), Some(lon), Some(0.0)],
+            [
+                Some(n as f64),
+                None,
+                None,
+                None,
+                Some(lat),
+                Some(lon),
+                Some(0.0),
+            ],
             true,
         )
     }
@@ -532,11 +549,31 @@ mod tests {
 
     #[test]
     fn crossing_segments() {
-        assert!(segments_intersect((0.0, 0.0), (2.0, 2.0), (0.0, 2.0), (2.0, 0.0)));
-        assert!(!segments_intersect((0.0, 0.0), (1.0, 1.0), (0.0, 2.0), (2.0, 3.0)));
+        assert!(segments_intersect(
+            (0.0, 0.0),
+            (2.0, 2.0),
+            (0.0, 2.0),
+            (2.0, 0.0)
+        ));
+        assert!(!segments_intersect(
+            (0.0, 0.0),
+            (1.0, 1.0),
+            (0.0, 2.0),
+            (2.0, 3.0)
+        ));
         // Touching at an end counts; parallel apart does not.
-        assert!(segments_intersect((0.0, 0.0), (1.0, 0.0), (1.0, 0.0), (1.0, 5.0)));
-        assert!(!segments_intersect((0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)));
+        assert!(segments_intersect(
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 5.0)
+        ));
+        assert!(!segments_intersect(
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (0.0, 1.0),
+            (1.0, 1.0)
+        ));
     }
 
     #[test]
@@ -548,10 +585,7 @@ mod tests {
         assert_eq!(f.areas().len(), 2);
         assert_eq!(f.check_point(47.0005, 8.0), Ok(()));
         assert_eq!(f.check_point(47.0, 8.0), Err(Violation::InsideExclusion(1)));
-        assert_eq!(
-            f.check_point(47.002, 8.0),
-            Err(Violation::OutsideInclusion)
-        );
+        assert_eq!(f.check_point(47.002, 8.0), Err(Violation::OutsideInclusion));
         // Two inclusion areas: inside either is inside.
         let mut two = square(POLYGON_INCLUSION, 47.0, 8.0, 0.001);
         two.push(circle(CIRCLE_INCLUSION, 47.01, 8.0, 100.0));

@@ -141,10 +141,7 @@ mod tests {
     fn rally_items_are_validated() {
         assert!(validate(&[rally(47.0, 8.0)]).is_ok());
         let mut it = rally(95.0, 8.0);
-        assert_eq!(
-            validate(&[rally(47.0, 8.0), it.clone()]).unwrap_err().0,
-            1
-        );
+        assert_eq!(validate(&[rally(47.0, 8.0), it.clone()]).unwrap_err().0, 1);
         it.lat_deg = Some(47.0);
         it.alt_m = None;
         assert_eq!(
