@@ -292,6 +292,9 @@ fn cmd_run(a: RunArgs) -> ExitCode {
         };
         for v in vehicles.iter_mut() {
             use quadsitl::autopilot::api::VehicleApi;
+            if let Err(e) = v.autopilot.load_fence_and_rally(&file.fence, &file.rally) {
+                return fail(format!("{}: {e}", path.display()));
+            }
             if let Err((seq, e)) = v.autopilot.replace_mission(file.items.clone()) {
                 let n = file
                     .numbers
@@ -339,6 +342,8 @@ fn cmd_fly(a: FlyArgs) -> ExitCode {
     let opts = quadsitl::sim::fly::FlyOptions {
         timeout_s: a.timeout,
         state_log,
+        fence: file.fence.clone(),
+        rally: file.rally.clone(),
     };
     match quadsitl::sim::fly::fly(&cfg, file.items, file.numbers, opts) {
         Ok(report) => {
@@ -532,6 +537,9 @@ fn cmd_mission_check(file: &std::path::Path, write: Option<PathBuf>) -> ExitCode
     }
     if !s.lands {
         outln!("note: no LAND/RTL at the end: the vehicle will hold at the last item");
+    }
+    for line in mission::fence::describe(&m.fence, &m.rally) {
+        outln!("{line}");
     }
     let result = match write {
         Some(out) => match mission::save(&out, &m) {

@@ -57,6 +57,10 @@ pub struct FlyOptions {
     pub timeout_s: f64,
     /// Write the ground-truth state every 10 ms of sim time here (for determinism checks).
     pub state_log: Option<Box<dyn Write>>,
+    /// Fence and rally items to load before the mission (a `.plan`'s `geoFence`,
+    /// `rallyPoints`): the geofence monitor and returns use them.
+    pub fence: Vec<MissionItem>,
+    pub rally: Vec<MissionItem>,
 }
 
 /// A polyline segment `a → b` with what the per-step distance needs precomputed.
@@ -103,6 +107,7 @@ pub fn fly(
     let wall_start = Instant::now();
     let mut v = SimVehicle::new(&cfg.airframe, cfg.home, cfg.plant_config(0), cfg.sysid);
     v.autopilot.set_utc_start_us(cfg.utc_start_us);
+    v.autopilot.load_fence_and_rally(&opts.fence, &opts.rally)?;
     if let Err((seq, e)) = v.autopilot.replace_mission(items.clone()) {
         let n = numbers
             .get(usize::from(seq))

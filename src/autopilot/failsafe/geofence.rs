@@ -229,6 +229,20 @@ impl Autopilot {
         }
     }
 
+    /// Load a fence and rally points from a file (before its mission): the errors name
+    /// the fence or rally item.
+    pub fn load_fence_and_rally(
+        &mut self,
+        fence: &[MissionItem],
+        rally: &[MissionItem],
+    ) -> Result<(), String> {
+        use crate::autopilot::api::VehicleApi;
+        self.replace_plan_items(PlanKind::Fence, fence.to_vec())
+            .map_err(|(seq, e)| format!("fence item {seq}: {e}"))?;
+        self.replace_plan_items(PlanKind::Rally, rally.to_vec())
+            .map_err(|(seq, e)| format!("rally point {seq}: {e}"))
+    }
+
     /// PX4's pre-arm geofence check: refused outside the fence unless `GF_ACTION` is 0.
     pub(crate) fn geofence_arm_check(&self) -> Option<String> {
         let params = crate::autopilot::api::VehicleApi::params(self);

@@ -424,6 +424,54 @@ fn segment_point_dist(a: P2, b: P2, p: P2) -> f64 {
     ((a.0 + t * dx - p.0).powi(2) + (a.1 + t * dy - p.1).powi(2)).sqrt()
 }
 
+/// Summary lines for `mission check`: each fence area and rally point.
+pub fn describe(fence: &[MissionItem], rally: &[MissionItem]) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Ok(f) = Fence::from_items(fence) {
+        if !f.is_empty() {
+            out.push(format!("geofence: {} area(s)", f.areas().len()));
+        }
+        for (k, a) in f.areas().iter().enumerate() {
+            let kind = if a.inclusion() {
+                "inclusion"
+            } else {
+                "exclusion"
+            };
+            out.push(match a {
+                Area::Polygon { vertices, .. } => {
+                    let (lat, lon) = vertices[0];
+                    format!(
+                        "  {}: {kind} polygon, {} vertices, first {lat:.7}, {lon:.7}",
+                        k + 1,
+                        vertices.len()
+                    )
+                }
+                Area::Circle {
+                    center, radius_m, ..
+                } => format!(
+                    "  {}: {kind} circle, centre {:.7}, {:.7}, radius {radius_m} m",
+                    k + 1,
+                    center.0,
+                    center.1
+                ),
+            });
+        }
+    }
+    if !rally.is_empty() {
+        out.push(format!("rally points: {}", rally.len()));
+    }
+    for (k, r) in rally.iter().enumerate() {
+        out.push(format!(
+            "  {}: {:.7}, {:.7}, {} m above home",
+            k + 1,
+            r.lat_deg.unwrap_or(0.0),
+            r.lon_deg.unwrap_or(0.0),
+            r.alt_m.unwrap_or(0.0)
+        ));
+    }
+    out
+}
+
 /// The items a mission flies to: waypoints, loiters, take-off and land with a position.
 fn flown_position(it: &MissionItem) -> Option<(f64, f64)> {
     use super::cmd;

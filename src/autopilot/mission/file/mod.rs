@@ -6,6 +6,7 @@
 //! writers convert: WPL 110 by the INDEX column (row 0 is home), `.plan` by `doJumpId`.
 
 mod plan;
+mod plan_fence;
 mod wpl;
 
 use std::fmt;
@@ -27,6 +28,10 @@ pub struct MissionFile {
     /// WPL 110 file; the 1-based position in a `.plan`'s `items` list (the items a
     /// survey ComplexItem expands to all carry that complex item's position).
     pub numbers: Vec<u32>,
+    /// Fence items (mission_type FENCE: 5001-5004), from a `.plan`'s `geoFence`.
+    pub fence: Vec<MissionItem>,
+    /// Rally items (mission_type RALLY: 5100), from a `.plan`'s `rallyPoints`.
+    pub rally: Vec<MissionItem>,
 }
 
 impl MissionFile {
@@ -37,6 +42,8 @@ impl MissionFile {
             home,
             items,
             numbers,
+            fence: Vec::new(),
+            rally: Vec::new(),
         }
     }
 }

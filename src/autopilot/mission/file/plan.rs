@@ -9,6 +9,7 @@ use std::path::Path;
 
 use serde_json::{json, Map, Value};
 
+use super::plan_fence;
 use super::wpl::{frame_from, frame_number};
 use super::{ErrorAt, MissionFile, MissionFileError};
 use crate::autopilot::command::GeoPoint;
@@ -269,10 +270,21 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<MissionFile, MissionFileE
         let n = numbers.get(usize::from(seq)).copied().unwrap_or(1);
         return Err(MissionFileError::from_item(path, ErrorAt::Item(n), e));
     }
+    let root = Value::Object(root.clone());
+    let fence = plan_fence::parse_fence(path, &root)?;
+    let rally = plan_fence::parse_rally(path, &root)?;
+    // The mission must stay inside the file's own fence, as an upload must.
+    let f = crate::autopilot::mission::fence::Fence::from_items(&fence).unwrap_or_default();
+    if let Err((seq, e)) = crate::autopilot::mission::fence::check_mission(&f, &items) {
+        let n = numbers.get(usize::from(seq)).copied().unwrap_or(1);
+        return Err(MissionFileError::from_item(path, ErrorAt::Item(n), e));
+    }
     Ok(MissionFile {
         home,
         items,
         numbers,
+        fence,
+        rally,
     })
 }
 
@@ -338,8 +350,8 @@ pub(super) fn write(m: &MissionFile) -> String {
         "fileType": "Plan",
         "version": 1,
         "groundStation": "quadsitl",
-        "geoFence": { "circles": [], "polygons": [], "version": 2 },
-        "rallyPoints": { "points": [], "version": 2 },
+        "geoFence": plan_fence::write_fence(&m.fence),
+        "rallyPoints": plan_fence::write_rally(&m.rally),
         "mission": {
             "version": 2,
             "firmwareType": 12,

@@ -204,6 +204,8 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<MissionFile, MissionFileE
         home,
         items,
         numbers,
+        fence: Vec::new(),
+        rally: Vec::new(),
     })
 }
 
