@@ -515,7 +515,7 @@ pub fn check_mission(fence: &Fence, mission: &[MissionItem]) -> Result<(), (u16,
                 (true, Some((j, _))) => {
                     format!("leg from item {j} to item {i} leaves the geofence ({v})")
                 }
-                _ => format!("position {v}"),
+                _ => v.to_string(),
             };
             return Err((
                 i as u16,
