@@ -12,7 +12,7 @@ use crate::autopilot::command::GeoPoint;
 use crate::autopilot::mission::fence::{self, Fence};
 use crate::autopilot::mission::{rally, ItemError, MissionItem, PlanKind};
 use crate::autopilot::params::{ParamDef, ParamKind, ParamStore};
-use crate::autopilot::status::GeofenceHealth;
+use crate::autopilot::status::{FlightMode, GeofenceHealth, LandedState};
 use crate::autopilot::vehicle::{severity, Autopilot};
 
 /// Geofence parameters (PX4 names, defaults and ranges).
@@ -49,6 +49,9 @@ pub const PARAMS: &[ParamDef] = &[
 
 /// Check period [µs sim] (the navigator's 50 Hz).
 const CHECK_PERIOD_US: u64 = 20_000;
+/// A breach ends after this long back inside [µs sim], so that a vehicle braking or
+/// climbing along the boundary is not sent into its action again and again.
+const BACK_INSIDE_US: u64 = 1_000_000;
 
 /// The stored fence and rally points and the breach monitor's state.
 #[derive(Default)]
@@ -56,8 +59,10 @@ pub struct Geofence {
     fence_items: Vec<MissionItem>,
     fence: Fence,
     rally_items: Vec<MissionItem>,
-    /// The breach announced and acted on (until back inside).
+    /// The breach announced and acted on (until back inside for `BACK_INSIDE_US`).
     breached: bool,
+    /// [µs] since when the vehicle has been inside again during a breach.
+    inside_since_us: Option<u64>,
     next_check_us: u64,
     /// The latest check's result (for SYS_STATUS).
     health: GeofenceHealth,
@@ -214,18 +219,29 @@ impl Autopilot {
             self.geofence_mut().breached = false;
             return;
         };
-        let flying =
-            self.armed() && self.landed() != crate::autopilot::status::LandedState::OnGround;
+        let flying = self.armed() && self.landed() != LandedState::OnGround;
         match why {
             Some(why) if flying && !self.geofence_ref().breached => {
                 self.geofence_mut().breached = true;
+                self.geofence_mut().inside_since_us = None;
+                // A return already under way is not restarted (PX4 keeps its RTL).
+                let act =
+                    if act == FailsafeAction::Return && self.mode() == FlightMode::ReturnToLaunch {
+                        FailsafeAction::Warn
+                    } else {
+                        act
+                    };
                 self.failsafe(act, severity::CRITICAL, &why);
             }
+            Some(_) => self.geofence_mut().inside_since_us = None,
             None if self.geofence_ref().breached => {
-                self.geofence_mut().breached = false;
-                self.text(severity::INFO, "Geofence: back inside".into());
+                let since = *self.geofence_mut().inside_since_us.get_or_insert(now);
+                if now >= since + BACK_INSIDE_US {
+                    self.geofence_mut().breached = false;
+                    self.text(severity::INFO, "Geofence: back inside".into());
+                }
             }
-            _ => {}
+            None => {}
         }
     }
 

@@ -217,3 +217,81 @@ pub(super) fn write_rally(items: &[MissionItem]) -> Value {
         .collect();
     json!({ "points": points, "version": 2 })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::parse;
+    use std::path::Path;
+
+    fn plan(extra: &str) -> String {
+        format!(
+            r#"{{"fileType": "Plan", {extra}
+              "mission": {{"items": [
+                {{"type": "SimpleItem", "command": 16, "frame": 3, "autoContinue": true,
+                  "params": [0, 0, 0, null, 47.0005, 8.0, 10]}}]}}}}"#
+        )
+    }
+
+    const FENCE: &str = r#""geoFence": {"version": 2,
+        "polygons": [{"inclusion": true, "version": 1,
+                      "polygon": [[46.999, 7.999], [46.999, 8.001], [47.001, 8.001], [47.001, 7.999]]}],
+        "circles": [{"inclusion": false, "version": 1,
+                     "circle": {"center": [46.9995, 7.9995], "radius": 20}}]},
+        "rallyPoints": {"version": 2, "points": [[47.0008, 8.0008, 15]]},"#;
+
+    #[test]
+    fn geofence_and_rally_points_are_read_and_written_back() {
+        let p = Path::new("t.plan");
+        let m = parse(p, &plan(FENCE), true).unwrap();
+        assert_eq!(m.fence.len(), 5);
+        assert!(m.fence[..4]
+            .iter()
+            .all(|i| i.command == 5001 && i.params[0] == Some(4.0)));
+        assert_eq!(
+            (m.fence[4].command, m.fence[4].params[0]),
+            (5004, Some(20.0))
+        );
+        assert_eq!(m.rally.len(), 1);
+        assert_eq!(
+            (m.rally[0].command, m.rally[0].lat_deg, m.rally[0].alt_m),
+            (5100, Some(47.0008), Some(15.0))
+        );
+        // Round trip through the writer.
+        let text = super::super::render(Path::new("t.plan"), &m).unwrap();
+        let again = parse(p, &text, true).unwrap();
+        assert_eq!((again.fence, again.rally), (m.fence, m.rally));
+        // No sections: none.
+        let bare = parse(p, &plan(""), true).unwrap();
+        assert!(bare.fence.is_empty() && bare.rally.is_empty());
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let p = Path::new("t.plan");
+        let two = r#""geoFence": {"polygons": [{"polygon": [[47, 8], [47.001, 8]]}]},"#;
+        let e = parse(p, &plan(two), true).unwrap_err().to_string();
+        assert!(
+            e.contains("geoFence.polygons[0].polygon") && e.contains("at least 3"),
+            "{e}"
+        );
+        let bad_r = r#""geoFence": {"circles": [{"circle": {"center": [47, 8], "radius": -5}}]},"#;
+        let e = parse(p, &plan(bad_r), true).unwrap_err().to_string();
+        assert!(e.contains("geoFence") && e.contains("radius"), "{e}");
+        let bad_pt = r#""rallyPoints": {"points": [[47, 8]]},"#;
+        let e = parse(p, &plan(bad_pt), true).unwrap_err().to_string();
+        assert!(e.contains("rallyPoints.points[0]"), "{e}");
+        let far = r#""rallyPoints": {"points": [[97, 8, 10]]},"#;
+        let e = parse(p, &plan(far), true).unwrap_err().to_string();
+        assert!(
+            e.contains("rallyPoints.points[0]") && e.contains("latitude"),
+            "{e}"
+        );
+        // The file's mission must stay inside the file's fence: item 1 named.
+        let small = r#""geoFence": {"circles": [{"circle": {"center": [47, 8], "radius": 20}}]},"#;
+        let e = parse(p, &plan(small), true).unwrap_err().to_string();
+        assert!(
+            e.contains("item 1") && e.contains("outside the inclusion fence"),
+            "{e}"
+        );
+    }
+}
