@@ -90,22 +90,27 @@ def test_silent_uploader_is_re_requested_then_cancelled(mav):
 
 
 @pytest.mark.timeout(60)
-def test_fence_and_rally_are_unsupported(mav):
+def test_fence_and_rally_uploads_are_their_own_and_refuse_mission_items(mav):
+    # FENCE and RALLY are served (tests/python/test_fence_rally.py); here: an upload of
+    # either type asks for items of that type, refuses a waypoint with UNSUPPORTED, and
+    # leaves the stored mission alone; an empty store downloads as count 0.
     c = mav(speedup=10)
     home = c.wait_ready()
     home_ll = (home.latitude / 1e7, home.longitude / 1e7)
     assert c.upload(small_mission(home_ll, 2)).type == mavlink.MAV_MISSION_ACCEPTED
     for mtype in (mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY):
         c.conn.mav.mission_count_send(c.target, 0, 1, mtype)
+        req = c.recv(["MISSION_REQUEST_INT", "MISSION_ACK"], 5.0)
+        assert req.get_type() == "MISSION_REQUEST_INT" and req.seq == 0 and req.mission_type == mtype, req
+        c.conn.mav.mission_item_int_send(c.target, 0, 0, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                         mavlink.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0,
+                                         int(home_ll[0] * 1e7), int(home_ll[1] * 1e7), 10.0, mtype)
         ack = c.recv("MISSION_ACK", 5.0)
         assert ack.type == mavlink.MAV_MISSION_UNSUPPORTED, ack
         assert ack.mission_type == mtype, ack
         c.conn.mav.mission_request_list_send(c.target, 0, mtype)
-        m = c.recv(["MISSION_ACK", "MISSION_COUNT"], 5.0)
-        if m.get_type() == "MISSION_ACK":
-            assert m.type == mavlink.MAV_MISSION_UNSUPPORTED, m
-        else:
-            assert m.count == 0 and m.mission_type == mtype, m
+        m = c.recv("MISSION_COUNT", 5.0)
+        assert m.count == 0 and m.mission_type == mtype, m
     assert len(c.download()) == 2
 
 
