@@ -53,6 +53,26 @@ const CHECK_PERIOD_US: u64 = 20_000;
 /// climbing along the boundary is not sent into its action again and again.
 const BACK_INSIDE_US: u64 = 1_000_000;
 
+/// The `GF_*` values in use (re-read when the parameter store changes).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct GfParams {
+    generation: Option<u64>,
+    action: f64,
+    max_hor_m: f64,
+    max_ver_m: f64,
+}
+
+impl GfParams {
+    fn from_store(p: &ParamStore) -> Self {
+        Self {
+            generation: Some(p.generation()),
+            action: p.get("GF_ACTION"),
+            max_hor_m: p.get("GF_MAX_HOR_DIST"),
+            max_ver_m: p.get("GF_MAX_VER_DIST"),
+        }
+    }
+}
+
 /// The stored fence and rally points and the breach monitor's state.
 #[derive(Default)]
 pub struct Geofence {
@@ -66,6 +86,7 @@ pub struct Geofence {
     next_check_us: u64,
     /// The latest check's result (for SYS_STATUS).
     health: GeofenceHealth,
+    params: GfParams,
 }
 
 /// `GF_ACTION` → the failsafe action (`None` = 0, no reaction at all).
@@ -153,7 +174,7 @@ impl Geofence {
 /// Why `pos` is outside the fence or the limits about `home`, or `None`.
 fn breach(
     fence: &Fence,
-    params: &ParamStore,
+    params: &GfParams,
     pos: &GeoPoint,
     home_ned_m: (f64, f64),
     home: &GeoPoint,
@@ -161,14 +182,14 @@ fn breach(
     if let Err(v) = fence.check_point(pos.lat_deg, pos.lon_deg) {
         return Some(format!("Geofence breached: {v}"));
     }
-    let max_h = params.get("GF_MAX_HOR_DIST");
+    let max_h = params.max_hor_m;
     let dist_h = home_ned_m.0.hypot(home_ned_m.1);
     if max_h > 0.0 && dist_h > max_h {
         return Some(format!(
             "Geofence breached: {dist_h:.0} m from home, GF_MAX_HOR_DIST {max_h:.0} m"
         ));
     }
-    let max_v = params.get("GF_MAX_VER_DIST");
+    let max_v = params.max_ver_m;
     let alt = pos.alt_amsl_m - home.alt_amsl_m;
     if max_v > 0.0 && alt > max_v {
         return Some(format!(
@@ -186,11 +207,19 @@ impl Autopilot {
         let ned = self.nav_frame_ref().to_ned(&pos);
         breach(
             self.geofence_ref().fence(),
-            crate::autopilot::api::VehicleApi::params(self),
+            &self.geofence_ref().params,
             &pos,
             (ned.x, ned.y),
             &home,
         )
+    }
+
+    fn refresh_gf_params(&mut self) {
+        let p = crate::autopilot::api::VehicleApi::params(self);
+        if self.geofence_ref().params.generation != Some(p.generation()) {
+            let fresh = GfParams::from_store(p);
+            self.geofence_mut().params = fresh;
+        }
     }
 
     /// The geofence monitor, at the navigator rate: health for SYS_STATUS; in flight, a
@@ -201,11 +230,12 @@ impl Autopilot {
             return;
         }
         self.geofence_mut().next_check_us = now + CHECK_PERIOD_US;
-        let params = crate::autopilot::api::VehicleApi::params(self);
-        let act = action(params.get("GF_ACTION"));
+        self.refresh_gf_params();
+        let params = self.geofence_ref().params;
+        let act = action(params.action);
         let configured = !self.geofence_ref().fence.is_empty()
-            || params.get("GF_MAX_HOR_DIST") > 0.0
-            || params.get("GF_MAX_VER_DIST") > 0.0;
+            || params.max_hor_m > 0.0
+            || params.max_ver_m > 0.0;
         let why = if configured {
             self.geofence_breach()
         } else {
@@ -260,9 +290,9 @@ impl Autopilot {
     }
 
     /// PX4's pre-arm geofence check: refused outside the fence unless `GF_ACTION` is 0.
-    pub(crate) fn geofence_arm_check(&self) -> Option<String> {
-        let params = crate::autopilot::api::VehicleApi::params(self);
-        action(params.get("GF_ACTION"))?;
+    pub(crate) fn geofence_arm_check(&mut self) -> Option<String> {
+        self.refresh_gf_params();
+        action(self.geofence_ref().params.action)?;
         self.geofence_breach()
             .map(|why| format!("Arming denied: vehicle outside geofence ({why})"))
     }
@@ -295,13 +325,14 @@ mod tests {
             ..home
         };
         let f = Fence::default();
-        assert_eq!(breach(&f, &p, &pos, (80.0, 0.0), &home), None);
+        let gf = |p: &ParamStore| GfParams::from_store(p);
+        assert_eq!(breach(&f, &gf(&p), &pos, (80.0, 0.0), &home), None);
         p.set("GF_MAX_HOR_DIST", 100.0).unwrap();
-        assert_eq!(breach(&f, &p, &pos, (80.0, 0.0), &home), None);
-        let why = breach(&f, &p, &pos, (80.0, 70.0), &home).unwrap();
+        assert_eq!(breach(&f, &gf(&p), &pos, (80.0, 0.0), &home), None);
+        let why = breach(&f, &gf(&p), &pos, (80.0, 70.0), &home).unwrap();
         assert!(why.contains("106 m from home"), "{why}");
         p.set("GF_MAX_VER_DIST", 40.0).unwrap();
-        let why = breach(&f, &p, &pos, (0.0, 0.0), &home).unwrap();
+        let why = breach(&f, &gf(&p), &pos, (0.0, 0.0), &home).unwrap();
         assert!(why.contains("50 m above home"), "{why}");
     }
 
