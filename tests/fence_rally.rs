@@ -75,10 +75,21 @@ impl Sim {
     }
 
     /// Send and step 50 ms; returns what came back in that time.
+    /// Send, wait (wall clock, at most 2 s, stepping 1 ms of sim time per try) until the
+    /// link has taken it in — a loaded host may deliver late —, then step 50 ms; returns
+    /// what came back in that time.
     fn send(&mut self, msg: &MavMessage) -> Vec<Rx> {
         let from = self.rx.len();
+        let msgs_in = |s: &Self| s.v.link.as_ref().map_or(0, |l| l.stats().msgs_in);
+        let before = msgs_in(self);
         self.gcs.send(msg);
-        std::thread::sleep(std::time::Duration::from_millis(3));
+        for _ in 0..2000 {
+            if msgs_in(self) > before {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+            self.step(0.001);
+        }
         self.step(0.05);
         self.rx[from..].to_vec()
     }
@@ -140,7 +151,25 @@ impl Sim {
             mission_type,
             opaque_id: 0,
         }));
+        let mut waits = 0;
         loop {
+            // A loaded host may deliver the answer a little later: step on a while.
+            if waits < 40
+                && !rx.iter().any(|r| {
+                    matches!(
+                        &r.msg,
+                        MavMessage::MISSION_ACK(_) | MavMessage::MISSION_REQUEST_INT(_)
+                    )
+                })
+            {
+                waits += 1;
+                let from = self.rx.len();
+                std::thread::sleep(std::time::Duration::from_millis(2));
+                self.step(0.01);
+                rx = self.rx[from..].to_vec();
+                continue;
+            }
+            waits = 0;
             if let Some(a) = rx.iter().find_map(|r| match &r.msg {
                 MavMessage::MISSION_ACK(a) => Some(a.mavtype),
                 _ => None,
@@ -586,6 +615,7 @@ fn a_breach_returns_to_the_closest_rally_point_and_lands_there() {
     s.step_until(40.0, "return", |s| {
         s.v.autopilot.mode() == FlightMode::ReturnToLaunch
     });
+    s.step(0.2); // the STATUSTEXT goes out at the link's next poll
     let texts = fake::texts(&s.rx);
     assert!(
         texts

@@ -7,6 +7,7 @@
 //! snapshots and [`status::Event`]s.
 
 pub mod api;
+pub mod calibration;
 pub mod command;
 pub mod commander;
 pub mod control;
@@ -16,6 +17,7 @@ pub mod failsafe;
 pub mod mission;
 pub mod navigator;
 pub mod params;
+pub mod power;
 pub mod status;
 pub mod vehicle;
 

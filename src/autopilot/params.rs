@@ -76,6 +76,7 @@ pub fn all() -> Vec<&'static ParamDef> {
         crate::autopilot::control::PARAMS,
         crate::autopilot::navigator::PARAMS,
         crate::autopilot::failsafe::geofence::PARAMS,
+        crate::autopilot::calibration::PARAMS,
     ];
     tables.iter().flat_map(|t| t.iter()).collect()
 }

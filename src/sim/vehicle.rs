@@ -2,7 +2,9 @@
 //! joined the way a SITL joins them — motor commands down, sensor samples up, once per
 //! physics step — and optionally its MAVLink link.
 
+use crate::autopilot::api::VehicleApi;
 use crate::autopilot::command::GeoPoint;
+use crate::autopilot::power::SystemRequest;
 use crate::autopilot::status::BatteryReport;
 use crate::autopilot::vehicle::Autopilot;
 use crate::link::VehicleLink;
@@ -28,6 +30,13 @@ pub struct SimVehicle {
     /// Share (0..1) of its simulation thread's wall time spent stepping, set by the runner
     /// every 0.25 s of wall time; reported as SYS_STATUS load.
     pub load: f64,
+    /// What a reboot rebuilds the autopilot from: the airframe and the boot origin.
+    airframe: Airframe,
+    origin: GeoPoint,
+    sole_vehicle: bool,
+    /// Set when the autopilot accepted MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN param1 = 2; the
+    /// runner then ends the process.
+    pub shutdown_requested: bool,
 }
 
 impl SimVehicle {
@@ -43,6 +52,41 @@ impl SimVehicle {
             next_status_us: 0,
             accel_frd_m_s2: Vec3::zeros(),
             load: 0.0,
+            airframe: airframe.clone(),
+            origin: home,
+            sole_vehicle: false,
+            shutdown_requested: false,
+        }
+    }
+
+    /// Tell the autopilot whether it is alone in the process (shutdown ends the process
+    /// only then); kept across reboots.
+    pub fn set_sole_vehicle(&mut self, sole: bool) {
+        self.sole_vehicle = sole;
+        self.autopilot.set_sole_vehicle(sole);
+    }
+
+    /// Carry out a reboot or shutdown the autopilot accepted. A reboot replaces the
+    /// autopilot with a fresh one (defaults, no mission, estimator restarting from the
+    /// sensors) while the plant, the sensors and the link carry on: the vehicle stays
+    /// where it is and ground stations keep their connection.
+    fn serve_request(&mut self) {
+        match self.autopilot.take_request() {
+            None => {}
+            Some(SystemRequest::Reboot) => {
+                let utc = self.autopilot.status().utc_at_boot_us;
+                let mut fresh = Autopilot::new(&self.airframe, self.origin);
+                if let Some(u) = utc {
+                    fresh.set_utc_start_us(u);
+                }
+                fresh.set_sole_vehicle(self.sole_vehicle);
+                self.autopilot = fresh;
+                tracing::info!(sysid = self.sysid, "autopilot rebooted");
+            }
+            Some(SystemRequest::Shutdown) => {
+                tracing::info!(sysid = self.sysid, "shutdown requested over MAVLink");
+                self.shutdown_requested = true;
+            }
         }
     }
 
@@ -62,6 +106,7 @@ impl SimVehicle {
                 link.poll(now_us, &mut self.autopilot);
             }
         }
+        self.serve_request();
         let sample = self.sensors.sample(&self.plant, now_us);
         self.accel_frd_m_s2 = sample.accel_frd_m_s2;
         let b = self.plant.battery();
@@ -91,6 +136,7 @@ impl SimVehicle {
             return false;
         }
         link.poll(now_us, &mut self.autopilot);
+        self.serve_request();
         true
     }
 
@@ -98,5 +144,49 @@ impl SimVehicle {
     pub fn refresh_status(&mut self) {
         self.autopilot
             .refresh_status(self.accel_frd_m_s2, self.load);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::autopilot::command::Command;
+    use crate::autopilot::power::PowerAction;
+
+    #[test]
+    fn reboot_replaces_the_autopilot_and_keeps_the_plant() {
+        let airframe = Airframe::x650();
+        let home = GeoPoint {
+            lat_deg: 47.0,
+            lon_deg: 8.0,
+            alt_amsl_m: 400.0,
+        };
+        let mut v = SimVehicle::new(&airframe, home, PlantConfig::default(), 1);
+        v.set_sole_vehicle(true);
+        let dt = 0.001;
+        for i in 0..100 {
+            v.step(i * 1000, dt);
+        }
+        v.autopilot.set_param("RTL_RETURN_ALT", 42.0).unwrap();
+        let r = v
+            .autopilot
+            .command(Command::RebootShutdown(PowerAction::Reboot));
+        assert_eq!(r, crate::autopilot::command::CommandResult::Accepted);
+        v.step(100_000, dt);
+        assert_eq!(
+            v.autopilot.params().get("RTL_RETURN_ALT"),
+            60.0,
+            "defaults again"
+        );
+        assert!(!v.shutdown_requested);
+        let r = v
+            .autopilot
+            .command(Command::RebootShutdown(PowerAction::Shutdown));
+        assert_eq!(r, crate::autopilot::command::CommandResult::Accepted);
+        v.step(101_000, dt);
+        assert!(
+            v.shutdown_requested,
+            "sole vehicle: the runner ends the process"
+        );
     }
 }
