@@ -87,6 +87,7 @@ pub fn status() -> VehicleStatus {
         mission_state: MissionState::NoMission,
         orbit: None,
         load: 0.1,
+        geofence: Default::default(),
     }
 }
 

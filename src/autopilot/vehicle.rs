@@ -8,8 +8,9 @@ use crate::autopilot::command::{Command, CommandResult, GeoPoint, Setpoint};
 use crate::autopilot::commander::{self, CommanderParams, CommanderState};
 use crate::autopilot::control::{Controller, FlightTask, StickMode};
 use crate::autopilot::estimator::Estimator;
+use crate::autopilot::failsafe::geofence::Geofence;
 use crate::autopilot::failsafe::{FailsafeParams, FailsafeState};
-use crate::autopilot::mission::{self, ItemError, MissionItem};
+use crate::autopilot::mission::{self, ItemError, MissionItem, PlanKind};
 use crate::autopilot::navigator::{NavMode, Navigator};
 use crate::autopilot::params::{ParamError, ParamStore};
 use crate::autopilot::power::{self, SystemRequest};
@@ -89,6 +90,8 @@ pub struct Autopilot {
     battery_level: commander::BatteryLevel,
     /// The commander's parameters (re-read when the store changes).
     cp: CommanderParams,
+    /// Fence, rally points and the geofence monitor.
+    geofence: Geofence,
     /// Sensor calibration worker and the offsets applied to raw samples.
     calibration: Calibration,
     correction: SensorCorrection,
@@ -143,6 +146,7 @@ impl Autopilot {
             mission_state: MissionState::NoMission,
             orbit: None,
             load: 0.0,
+            geofence: Default::default(),
         };
         Self {
             params_generation: params.generation(),
@@ -176,6 +180,7 @@ impl Autopilot {
             next_nav_us: 0,
             battery_level: commander::BatteryLevel::Ok,
             cp,
+            geofence: Geofence::default(),
             calibration: Calibration::default(),
             correction,
             request: None,
@@ -298,6 +303,7 @@ impl Autopilot {
         s.battery = self.battery;
         s.battery_level = self.battery_level;
         s.load = load;
+        s.geofence = self.geofence.health();
         self.sync_status();
     }
 
@@ -375,6 +381,24 @@ impl Autopilot {
 
     pub(crate) fn fs_mut(&mut self) -> &mut FailsafeState {
         &mut self.fs
+    }
+
+    pub(crate) fn geofence_ref(&self) -> &Geofence {
+        &self.geofence
+    }
+
+    pub(crate) fn geofence_mut(&mut self) -> &mut Geofence {
+        &mut self.geofence
+    }
+
+    /// The estimated position.
+    pub(crate) fn position(&self) -> GeoPoint {
+        self.frame.to_geo(&self.estimator.estimate().pos_ned_m)
+    }
+
+    /// The navigator's frame (about home).
+    pub(crate) fn nav_frame_ref(&self) -> &LocalFrame {
+        &self.nav_frame
     }
 
     pub(crate) fn set_terminated(&mut self) {
@@ -689,7 +713,12 @@ impl VehicleApi for Autopilot {
                 CommandResult::Denied("Arming denied: flight termination active".into())
             }
             Command::Arm { force } => {
-                let r = commander::check_arm(&s, force);
+                let mut r = commander::check_arm(&s, force);
+                if let (CommandResult::Accepted, false, Some(why)) =
+                    (&r, force, self.geofence_arm_check())
+                {
+                    r = CommandResult::Denied(why);
+                }
                 if r == CommandResult::Accepted && !self.armed {
                     self.arm();
                 }
@@ -857,6 +886,7 @@ impl VehicleApi for Autopilot {
 
     fn replace_mission(&mut self, items: Vec<MissionItem>) -> Result<(), (u16, ItemError)> {
         mission::validate_mission(&items)?;
+        self.geofence.check_mission(&items)?;
         let count = items.len() as u16;
         self.mission = items.clone();
         self.navigator.set_mission(items);
@@ -877,6 +907,25 @@ impl VehicleApi for Autopilot {
 
     fn validate_item(&self, item: &MissionItem) -> Result<(), ItemError> {
         mission::validate_item(item)
+    }
+
+    fn plan_items(&self, kind: PlanKind) -> &[MissionItem] {
+        self.geofence.items(kind)
+    }
+
+    fn replace_plan_items(
+        &mut self,
+        kind: PlanKind,
+        items: Vec<MissionItem>,
+    ) -> Result<(), (u16, ItemError)> {
+        self.geofence.replace(kind, items, &self.mission)?;
+        self.navigator
+            .set_rally_points(self.geofence.rally_points());
+        Ok(())
+    }
+
+    fn validate_plan_item(&self, kind: PlanKind, item: &MissionItem) -> Result<(), ItemError> {
+        Geofence::validate_item(kind, item)
     }
 
     fn status(&self) -> &VehicleStatus {

@@ -171,6 +171,7 @@ pub(crate) fn test_status() -> crate::autopilot::status::VehicleStatus {
         mission_state: MissionState::NoMission,
         orbit: None,
         load: 0.1,
+        geofence: Default::default(),
     }
 }
 

@@ -12,6 +12,7 @@ pub mod battery;
 pub mod datalink;
 pub mod delay;
 pub mod manual;
+pub mod geofence;
 
 use crate::autopilot::command::CommandResult;
 use crate::autopilot::navigator::NavMode;
@@ -172,6 +173,7 @@ impl Autopilot {
         self.pending_failsafe();
         self.battery_failsafe();
         self.datalink_failsafe();
+        self.geofence_failsafe();
     }
 
     /// Carry out a failsafe `action` for `reason`: the reason goes out as a STATUSTEXT of
