@@ -35,7 +35,8 @@ enum Commands {
 /// Options shared by `run` and `fly`.
 #[derive(Args, Debug, Clone)]
 pub struct SimArgs {
-    /// Link URL (repeatable): udpout:HOST:PORT or udpin:ADDR:PORT. Replaces the defaults.
+    /// Link URL (repeatable): udpout:HOST:PORT, udpin:ADDR:PORT, tcpin:ADDR:PORT or
+    /// tcpout:HOST:PORT. Replaces the defaults.
     #[arg(long = "link")]
     pub links: Vec<String>,
     /// Home position LAT,LON,ALT (degrees, degrees, metres AMSL).

@@ -69,6 +69,12 @@ pub fn for_each_frame(buf: &[u8], mut f: impl FnMut(Decoded<'_>)) {
     }
 }
 
+/// Length of the CRC-valid frame at the start of `b`, if there is one (byte streams,
+/// see `tcp`).
+pub fn valid_frame_len(b: &[u8]) -> Option<usize> {
+    try_frame(b).map(|(n, _)| n)
+}
+
 /// Try to read one frame at the start of `b`; returns its total length and contents.
 fn try_frame(b: &[u8]) -> Option<(usize, RawFrame<'_>)> {
     match *b.first()? {

@@ -1,4 +1,4 @@
-//! MAVLink over UDP: the only module where MAVLink types exist.
+//! MAVLink over UDP and TCP: the only module where MAVLink types exist.
 //!
 //! One [`VehicleLink`] per vehicle owns that vehicle's sockets (one per `--link`), the
 //! protocol state machines (commands, mission, parameters) and the telemetry scheduler.
@@ -34,6 +34,7 @@ pub mod probe;
 mod serve_command;
 mod setpoint;
 mod streams;
+mod tcp;
 mod telemetry;
 mod transport;
 mod vehicle;
@@ -49,25 +50,41 @@ pub enum LinkSpec {
     UdpOut(SocketAddr),
     /// Listen on an address; answer every peer that has spoken.
     UdpIn(SocketAddr),
+    /// TCP server: every connected client is its own stream and receives telemetry.
+    TcpIn(SocketAddr),
+    /// TCP client to a fixed server; reconnects after a refusal or a close.
+    TcpOut(SocketAddr),
 }
 
-/// Parse a link URL: `udpout:HOST:PORT`, `udpin:ADDR:PORT`, also `udpout://HOST:PORT`,
-/// `udpin://ADDR:PORT` and `udp://ADDR:PORT` (= udpin, MAVSDK's convention).
+/// Parse a link URL: `udpout:HOST:PORT`, `udpin:ADDR:PORT`, `tcpin:ADDR:PORT`,
+/// `tcpout:HOST:PORT`, also with `://` after the scheme, `udp://ADDR:PORT` (= udpin,
+/// MAVSDK's convention) and `tcp://HOST:PORT` (= tcpout, a client as in MAVSDK).
 pub fn parse_link(url: &str) -> Result<LinkSpec, String> {
-    let (kind, rest) = if let Some(r) = url
-        .strip_prefix("udpout://")
-        .or_else(|| url.strip_prefix("udpout:"))
-    {
-        ("out", r)
-    } else if let Some(r) = url
-        .strip_prefix("udpin://")
-        .or_else(|| url.strip_prefix("udpin:"))
-        .or_else(|| url.strip_prefix("udp://"))
-    {
-        ("in", r)
-    } else {
+    /// (scheme, constructor, needs a destination port)
+    type Kind = (&'static str, fn(SocketAddr) -> LinkSpec, bool);
+    const KINDS: [Kind; 6] = [
+        ("udpout", LinkSpec::UdpOut, true),
+        ("udpin", LinkSpec::UdpIn, false),
+        ("udp", LinkSpec::UdpIn, false),
+        ("tcpin", LinkSpec::TcpIn, false),
+        ("tcpout", LinkSpec::TcpOut, true),
+        ("tcp", LinkSpec::TcpOut, true),
+    ];
+    let found = KINDS.iter().find_map(|(name, make, out)| {
+        let rest = url.strip_prefix(name)?;
+        let rest = rest
+            .strip_prefix("://")
+            // `udp:`/`tcp:` alone are ambiguous (pymavlink reads `udp:` as udpin and
+            // `tcp:` as a client); only the `://` forms of those two are accepted.
+            .or_else(|| {
+                rest.strip_prefix(':')
+                    .filter(|_| !matches!(*name, "udp" | "tcp"))
+            })?;
+        Some((rest, *make, *out, *name))
+    });
+    let Some((rest, make, out, name)) = found else {
         return Err(format!(
-            "link {url:?}: expected udpout:HOST:PORT or udpin:ADDR:PORT"
+            "link {url:?}: expected udpout:HOST:PORT, udpin:ADDR:PORT, tcpin:ADDR:PORT or tcpout:HOST:PORT"
         ));
     };
     let addr = rest
@@ -75,14 +92,10 @@ pub fn parse_link(url: &str) -> Result<LinkSpec, String> {
         .map_err(|e| format!("link {url:?}: {e}"))?
         .min_by_key(|a| !a.is_ipv4()) // prefer IPv4
         .ok_or_else(|| format!("link {url:?}: address does not resolve"))?;
-    if kind == "out" && addr.port() == 0 {
-        return Err(format!("link {url:?}: udpout needs a destination port"));
+    if out && addr.port() == 0 {
+        return Err(format!("link {url:?}: {name} needs a destination port"));
     }
-    Ok(if kind == "out" {
-        LinkSpec::UdpOut(addr)
-    } else {
-        LinkSpec::UdpIn(addr)
-    })
+    Ok(make(addr))
 }
 
 /// Links of one vehicle.
@@ -185,7 +198,25 @@ mod tests {
             parse_link("udpout://localhost:14550"),
             Ok(LinkSpec::UdpOut("127.0.0.1:14550".parse().unwrap()))
         );
+        assert_eq!(
+            parse_link("tcpin:0.0.0.0:5760"),
+            Ok(LinkSpec::TcpIn("0.0.0.0:5760".parse().unwrap()))
+        );
+        assert_eq!(
+            parse_link("tcpin://127.0.0.1:0"),
+            Ok(LinkSpec::TcpIn("127.0.0.1:0".parse().unwrap()))
+        );
+        assert_eq!(
+            parse_link("tcpout:localhost:5762"),
+            Ok(LinkSpec::TcpOut("127.0.0.1:5762".parse().unwrap()))
+        );
+        assert_eq!(
+            parse_link("tcp://127.0.0.1:5762"),
+            Ok(LinkSpec::TcpOut("127.0.0.1:5762".parse().unwrap()))
+        );
+        assert!(parse_link("tcpout:127.0.0.1:0").is_err());
         assert!(parse_link("tcp:1.2.3.4:5").is_err());
+        assert!(parse_link("serial:/dev/ttyS0").is_err());
         assert!(parse_link("udpout:127.0.0.1").is_err());
         assert!(parse_link("udpout:127.0.0.1:0").is_err());
     }

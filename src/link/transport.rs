@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::MavMessage;
 
+use super::tcp::TcpChannel;
 use super::LinkSpec;
 use super::{frame, telemetry};
 
@@ -102,15 +103,15 @@ fn spawn_receiver(
 /// to unpark (set once, by the simulation thread that owns the link, see
 /// [`Transport::set_waker`]).
 #[derive(Default)]
-struct WakerState {
+pub(super) struct WakerState {
     pending: AtomicBool,
     thread: OnceLock<std::thread::Thread>,
 }
 
-type Waker = Arc<WakerState>;
+pub(super) type Waker = Arc<WakerState>;
 
 /// Call after queuing datagrams: flag them, then unpark the simulation thread.
-fn wake(waker: &Waker) {
+pub(super) fn wake(waker: &Waker) {
     waker.pending.store(true, Ordering::Release);
     if let Some(t) = waker.thread.get() {
         t.unpark();
@@ -140,10 +141,27 @@ struct Peer {
     last_heard: Instant,
 }
 
+/// What carries a channel's frames.
+enum Io {
+    /// Shared with the receive task; sends go straight through it (non-blocking).
+    Udp(Arc<UdpSocket>),
+    /// `tcpin`/`tcpout`: its connections are its peers (see `tcp`).
+    Tcp(TcpChannel),
+}
+
+impl Io {
+    /// Send one frame to `addr` (a UDP peer or a TCP connection); false if dropped.
+    fn send(&self, bytes: &[u8], addr: SocketAddr) -> bool {
+        match self {
+            Io::Udp(s) => s.send_to(bytes, addr).is_ok(),
+            Io::Tcp(t) => t.send(bytes, Some(addr)).1 == 0,
+        }
+    }
+}
+
 /// One socket and the peers it sends telemetry to.
 pub struct Channel {
-    /// Shared with the receive task; sends go straight through it (non-blocking).
-    socket: Arc<UdpSocket>,
+    io: Io,
     /// `udpout`: the fixed destination, always sent to.
     fixed: Option<SocketAddr>,
     /// Peers that have spoken (udpin; for udpout also any other replying address).
@@ -155,7 +173,14 @@ pub struct Channel {
 impl Channel {
     /// True when anyone would receive telemetry on this channel.
     pub fn has_peers(&self) -> bool {
-        self.fixed.is_some() || !self.peers.is_empty()
+        self.fixed.is_some() || !self.peers.is_empty() || self.tcp_peers() > 0
+    }
+
+    fn tcp_peers(&self) -> usize {
+        match &self.io {
+            Io::Tcp(t) => t.peer_count(),
+            Io::Udp(_) => 0,
+        }
     }
 }
 
@@ -201,6 +226,32 @@ impl Transport {
         let mut tasks = Vec::with_capacity(links.len());
         let _guard = rt.enter();
         for (chan, spec) in links.iter().enumerate() {
+            let tcp = match *spec {
+                LinkSpec::TcpIn(addr) => Some(TcpChannel::listen(
+                    addr,
+                    rt,
+                    chan,
+                    tx.clone(),
+                    Arc::clone(&waker),
+                )?),
+                LinkSpec::TcpOut(addr) => Some(TcpChannel::connect(
+                    addr,
+                    rt,
+                    chan,
+                    tx.clone(),
+                    Arc::clone(&waker),
+                )),
+                _ => None,
+            };
+            if let Some(t) = tcp {
+                channels.push(Channel {
+                    io: Io::Tcp(t),
+                    fixed: None,
+                    peers: Vec::new(),
+                    seq: 0,
+                });
+                continue;
+            }
             let (socket, fixed) = match *spec {
                 LinkSpec::UdpOut(peer) => {
                     let local: SocketAddr = if peer.is_ipv4() {
@@ -215,6 +266,7 @@ impl Transport {
                     (UdpSocket::bind(local)?, Some(peer))
                 }
                 LinkSpec::UdpIn(addr) => (UdpSocket::bind(addr)?, None),
+                LinkSpec::TcpIn(_) | LinkSpec::TcpOut(_) => unreachable!("opened above"),
             };
             socket.set_nonblocking(true)?;
             let socket = Arc::new(socket);
@@ -226,7 +278,7 @@ impl Transport {
                 Arc::clone(&waker),
             )?);
             channels.push(Channel {
-                socket,
+                io: Io::Udp(socket),
                 fixed,
                 peers: Vec::new(),
                 seq: 0,
@@ -246,7 +298,10 @@ impl Transport {
 
     /// The local address of channel `chan` (tests and logs).
     pub fn local_addr(&self, chan: usize) -> Option<SocketAddr> {
-        self.channels.get(chan)?.socket.local_addr().ok()
+        match &self.channels.get(chan)?.io {
+            Io::Udp(s) => s.local_addr().ok(),
+            Io::Tcp(t) => t.local_addr(),
+        }
     }
 
     /// Next queued datagram, if any; never blocks.
@@ -275,8 +330,8 @@ impl Transport {
         let Some(c) = self.channels.get_mut(chan) else {
             return;
         };
-        if c.fixed == Some(addr) {
-            return;
+        if c.fixed == Some(addr) || matches!(c.io, Io::Tcp(_)) {
+            return; // TCP: connected clients are the peers
         }
         if let Some(p) = c.peers.iter_mut().find(|p| p.addr == addr) {
             p.last_heard = at;
@@ -305,7 +360,7 @@ impl Transport {
     pub fn peer_count(&self) -> usize {
         self.channels
             .iter()
-            .map(|c| c.peers.len() + usize::from(c.fixed.is_some()))
+            .map(|c| c.peers.len() + usize::from(c.fixed.is_some()) + c.tcp_peers())
             .sum()
     }
 
@@ -317,7 +372,7 @@ impl Transport {
         };
         let raw = frame::encode(sysid, c.seq, msg);
         c.seq = c.seq.wrapping_add(1);
-        let ok = c.socket.send_to(raw.raw_bytes(), to.addr).is_ok();
+        let ok = c.io.send(raw.raw_bytes(), to.addr);
         self.count(ok);
     }
 
@@ -327,7 +382,7 @@ impl Transport {
             return;
         };
         c.seq = c.seq.wrapping_add(1);
-        let ok = c.socket.send_to(bytes, to.addr).is_ok();
+        let ok = c.io.send(bytes, to.addr);
         self.count(ok);
     }
 
@@ -348,14 +403,17 @@ impl Transport {
         let raw = frame::encode(sysid, c.seq, msg);
         c.seq = c.seq.wrapping_add(1);
         let bytes = raw.raw_bytes();
-        let (mut sent, mut dropped) = (0u64, 0u64);
+        let (mut sent, mut dropped) = match &c.io {
+            Io::Tcp(t) => t.send(bytes, None),
+            Io::Udp(_) => (0, 0),
+        };
         for addr in c
             .fixed
             .iter()
             .copied()
             .chain(c.peers.iter().map(|p| p.addr))
         {
-            if c.socket.send_to(bytes, addr).is_ok() {
+            if c.io.send(bytes, addr) {
                 sent += 1;
             } else {
                 dropped += 1;

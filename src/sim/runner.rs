@@ -37,6 +37,14 @@ pub fn links_of(specs: &[LinkSpec], defaults: bool, i: u32) -> Vec<LinkSpec> {
                 a.set_port(a.port().wrapping_add(i as u16));
                 LinkSpec::UdpIn(a)
             }
+            LinkSpec::TcpIn(a) => {
+                let mut a = *a;
+                if a.port() != 0 {
+                    a.set_port(a.port().wrapping_add(i as u16));
+                }
+                LinkSpec::TcpIn(a)
+            }
+            LinkSpec::TcpOut(a) => LinkSpec::TcpOut(*a),
         })
         .collect()
 }
