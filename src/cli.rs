@@ -39,6 +39,11 @@ pub struct SimArgs {
     /// tcpout:HOST:PORT. Replaces the defaults.
     #[arg(long = "link")]
     pub links: Vec<String>,
+    /// Which autopilot the vehicle is on the wire: px4 or ardupilot (ArduCopter mode
+    /// numbers and rules; default links tcpin:0.0.0.0:5760, udpout:127.0.0.1:14550 and
+    /// udpout:127.0.0.1:14551).
+    #[arg(long, default_value = "px4")]
+    pub autopilot: quadsitl::link::Autopilot,
     /// Home position LAT,LON,ALT (degrees, degrees, metres AMSL).
     #[arg(long, allow_hyphen_values = true)]
     pub home: Option<String>,
@@ -269,6 +274,7 @@ fn sim_config(
     cfg.vehicles = a.vehicles;
     cfg.sysid = a.sysid;
     cfg.seed = a.seed;
+    cfg.autopilot = a.autopilot;
     cfg.spacing_m = a.spacing;
     cfg.links = a
         .links

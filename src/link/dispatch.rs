@@ -136,6 +136,7 @@ impl VehicleLink {
                 };
                 self.on_command(from, m.command, &c, now_us, v);
             }
+            MavMessage::SET_MODE(m) if self.ap_set_mode(&from, m.custom_mode, v) => {}
             MavMessage::SET_MODE(m) => {
                 let (main, sub) = modes::split_custom_mode(m.custom_mode);
                 let text = match modes::from_px4(main, sub) {
@@ -187,7 +188,10 @@ impl VehicleLink {
                 }
                 self.net.send_to(&from, &msg);
             }
-            MavMessage::PARAM_REQUEST_LIST(_) => self.params.on_request_list(from),
+            MavMessage::PARAM_REQUEST_LIST(_) => {
+                self.ap_banner(Some(&from));
+                self.params.on_request_list(from)
+            }
             MavMessage::PARAM_REQUEST_READ(m) => {
                 self.params.on_request_read(from, &m, &mut self.net, v)
             }
@@ -208,15 +212,21 @@ impl VehicleLink {
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(m) => {
                 let sp = setpoint::local_ned(&m, v.status());
-                self.offer_setpoint(from, sp, now_us, v);
+                if !self.ap_target(&from, sp, now_us, v) {
+                    self.offer_setpoint(from, sp, now_us, v);
+                }
             }
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(m) => {
                 let sp = setpoint::global_int(&m, v.status());
-                self.offer_setpoint(from, sp, now_us, v);
+                if !self.ap_target(&from, sp, now_us, v) {
+                    self.offer_setpoint(from, sp, now_us, v);
+                }
             }
             MavMessage::SET_ATTITUDE_TARGET(m) => {
                 let sp = setpoint::attitude(&m);
-                self.offer_setpoint(from, sp, now_us, v);
+                if !self.ap_target(&from, sp, now_us, v) {
+                    self.offer_setpoint(from, sp, now_us, v);
+                }
             }
             MavMessage::REQUEST_DATA_STREAM(m) => {
                 self.on_request_data_stream(from.chan, &m, now_us)

@@ -24,6 +24,7 @@
 // deprecated; serving them is the point, for the old clients that still send them.
 #![allow(deprecated)]
 
+pub mod ardupilot;
 mod commands;
 mod dispatch;
 mod frame;
@@ -39,6 +40,7 @@ mod telemetry;
 mod transport;
 mod vehicle;
 
+pub use ardupilot::Autopilot;
 pub use vehicle::VehicleLink;
 
 use std::net::{SocketAddr, ToSocketAddrs};

@@ -28,6 +28,9 @@ impl VehicleLink {
             self.ack(&from, cmd, result);
             return;
         }
+        if self.ap_command(&from, cmd, c, v) {
+            return;
+        }
         let (result, text, then): (MavResult, Option<String>, Option<MavMessage>) =
             match commands::translate(c, v.status()) {
                 Err((r, t)) => (r, t, None),
@@ -55,7 +58,7 @@ impl VehicleLink {
                 Ok(Action::AutopilotVersion) => (
                     MavResult::MAV_RESULT_ACCEPTED,
                     None,
-                    Some(telemetry::autopilot_version(self.net.sysid)),
+                    Some(self.version_message()),
                 ),
                 Ok(Action::HomePosition) => match telemetry::home_position(v.status(), now_us) {
                     Some(m) => (MavResult::MAV_RESULT_ACCEPTED, None, Some(m)),
@@ -121,7 +124,7 @@ impl VehicleLink {
             return (
                 MavResult::MAV_RESULT_ACCEPTED,
                 None,
-                Some(telemetry::autopilot_version(self.net.sysid)),
+                Some(self.version_message()),
             );
         }
         let Some(i) = streams::stream_of(msgid) else {

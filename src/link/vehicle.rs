@@ -14,7 +14,7 @@ use super::commands::AckCache;
 use super::frame::{self, Decoded};
 use super::mission::MissionProtocol;
 use super::param::ParamProtocol;
-use super::streams::{StreamTable, STREAMS};
+use super::streams::{Stream, StreamTable, STREAMS};
 use super::telemetry;
 use super::transport::Transport;
 use super::{LinkConfig, LinkStats};
@@ -34,6 +34,8 @@ pub struct VehicleLink {
     pub(super) warned_setpoint: bool,
     /// Wall-clock arrival time of the datagram being handled (retransmission window).
     pub(super) rx_at: Instant,
+    /// The ArduPilot personality's state; `None` = PX4 (see `ardupilot`).
+    pub(super) ap: Option<super::ardupilot::ArduState>,
 }
 
 impl VehicleLink {
@@ -67,6 +69,7 @@ impl VehicleLink {
             last_expire_us: 0,
             warned_setpoint: false,
             rx_at: Instant::now(),
+            ap: None,
         })
     }
 
@@ -104,6 +107,7 @@ impl VehicleLink {
     /// message (answers go out in this call), run protocol timeouts, then send the
     /// events and the telemetry due now.
     pub fn poll(&mut self, now_us: u64, vehicle: &mut impl VehicleApi) {
+        self.ap_banner(None);
         while let Some(d) = self.net.try_recv() {
             for_each(&d.bytes, |dec| {
                 self.on_frame(dec, d.chan, d.from, d.at, now_us, vehicle)
@@ -131,7 +135,13 @@ impl VehicleLink {
             }
             for (i, (kind, _, _)) in STREAMS.iter().enumerate() {
                 if self.streams[chan].take_due(i, now_us) {
-                    if let Some(msg) = telemetry::encode_stream(*kind, s, now_us, errors) {
+                    let ap_hb = match kind {
+                        Stream::Heartbeat => self.ap_heartbeat(s),
+                        _ => None,
+                    };
+                    if let Some(msg) =
+                        ap_hb.or_else(|| telemetry::encode_stream(*kind, s, now_us, errors))
+                    {
                         self.net.send_chan(chan, &msg);
                     }
                 }

@@ -40,6 +40,8 @@ pub struct SimConfig {
     /// [`host_utc_at_start_us`]). Simulated UTC = this + simulated time, so a given start
     /// and seed fly the same flight.
     pub utc_start_us: u64,
+    /// Which autopilot the vehicles are on the wire (`--autopilot`; default PX4).
+    pub autopilot: crate::link::Autopilot,
 }
 
 impl SimConfig {
@@ -57,6 +59,7 @@ impl SimConfig {
             links: Vec::new(),
             speedup: 1.0,
             utc_start_us: host_utc_at_start_us(),
+            autopilot: crate::link::Autopilot::Px4,
         }
     }
 

@@ -19,6 +19,16 @@ pub fn default_links() -> Vec<LinkSpec> {
     ]
 }
 
+/// ArduPilot SITL's default links: MAVProxy / Mission Planner connect to TCP 5760;
+/// telemetry also goes to the GCS ports 14550 and 14551 (MAVProxy's usual `--out`s).
+pub fn default_links_ardupilot() -> Vec<LinkSpec> {
+    vec![
+        LinkSpec::TcpIn(([0, 0, 0, 0], 5760).into()),
+        LinkSpec::UdpOut(([127, 0, 0, 1], 14550).into()),
+        LinkSpec::UdpOut(([127, 0, 0, 1], 14551).into()),
+    ]
+}
+
 /// The links of vehicle `i` (CONTRACT.md): an `udpout` destination is shared except the
 /// default API port, which is offset by `i` (PX4 multi-vehicle layout); an `udpin` port
 /// is offset by `i`.
@@ -142,7 +152,10 @@ pub fn run_with_stats(
     raise_open_file_limit();
     let defaults = cfg.links.is_empty();
     let specs = if defaults {
-        default_links()
+        match cfg.autopilot {
+            crate::link::Autopilot::Px4 => default_links(),
+            crate::link::Autopilot::ArduPilot => default_links_ardupilot(),
+        }
     } else {
         cfg.links.clone()
     };
@@ -151,12 +164,13 @@ pub fn run_with_stats(
             sysid: v.sysid,
             links: links_of(&specs, defaults, i as u32),
         };
-        let link = VehicleLink::open(&lc, rt.handle()).map_err(|e| {
+        let mut link = VehicleLink::open(&lc, rt.handle()).map_err(|e| {
             format!(
                 "vehicle {} (sysid {}): cannot open links {:?}: {e}",
                 i, v.sysid, lc.links
             )
         })?;
+        link.set_autopilot(cfg.autopilot, 0);
         v.link = Some(link);
     }
     {

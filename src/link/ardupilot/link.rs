@@ -1,0 +1,169 @@
+//! The hooks the shared link files call when the vehicle is an ArduCopter, kept here so
+//! those files change by a line each: personality selection, the banner, commands,
+//! SET_MODE, GUIDED targets.
+
+use mavlink::dialects::common::*;
+
+use crate::autopilot::api::VehicleApi;
+use crate::autopilot::command::Setpoint;
+
+use super::super::commands::CmdIn;
+use super::super::streams::STREAMS;
+use super::super::transport::Client;
+use super::super::vehicle::VehicleLink;
+use super::{ArduState, Autopilot};
+
+/// STATUSTEXT severities ArduPilot uses for these texts.
+const INFO: u8 = 6;
+const WARNING: u8 = 4;
+
+impl VehicleLink {
+    /// Choose how the vehicle presents itself on the wire (once, right after
+    /// [`VehicleLink::open`]; PX4 is the default). ArduPilot sends little until asked
+    /// (REQUEST_DATA_STREAM, SET_MESSAGE_INTERVAL): only HEARTBEAT streams at first.
+    pub fn set_autopilot(&mut self, a: Autopilot, now_us: u64) {
+        match a {
+            Autopilot::Px4 => self.ap = None,
+            Autopilot::ArduPilot => {
+                self.ap = Some(ArduState::default());
+                // HEARTBEAT is stream 0; every other stream starts off.
+                for t in &mut self.streams {
+                    for i in 1..STREAMS.len() {
+                        t.set_rate_hz(i, 0.0, now_us);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The personality in use.
+    pub fn autopilot(&self) -> Autopilot {
+        if self.ap.is_some() {
+            Autopilot::ArduPilot
+        } else {
+            Autopilot::Px4
+        }
+    }
+
+    /// Broadcast the boot banner once (first poll), and to `to` on PARAM_REQUEST_LIST.
+    pub(in crate::link) fn ap_banner(&mut self, to: Option<&Client>) {
+        let Some(ap) = self.ap.as_mut() else {
+            return;
+        };
+        if to.is_none() {
+            if ap.banner_sent {
+                return;
+            }
+            ap.banner_sent = true;
+        }
+        for line in super::banner() {
+            match to {
+                Some(c) => self.net.send_text_to(c, INFO, &line),
+                None => self.net.broadcast_text(INFO, &line),
+            }
+        }
+    }
+
+    /// A command ArduCopter serves its own way: answered here (ACK and text);
+    /// false = take the common path.
+    pub(in crate::link) fn ap_command(
+        &mut self,
+        from: &Client,
+        cmd: MavCmd,
+        c: &CmdIn,
+        v: &mut impl VehicleApi,
+    ) -> bool {
+        let Some(ap) = self.ap.as_mut() else {
+            return false;
+        };
+        let Some((result, text)) = ap.serve_command(c, v) else {
+            return false;
+        };
+        self.acks
+            .store(from.sysid, from.compid, c, result, self.rx_at);
+        let ack = COMMAND_ACK_DATA {
+            command: cmd,
+            result,
+            progress: 0,
+            result_param2: 0,
+            target_system: from.sysid,
+            target_component: from.compid,
+        };
+        self.net.send_to(from, &MavMessage::COMMAND_ACK(ack));
+        if let Some(t) = text {
+            self.net.send_text_to(from, WARNING, &t);
+        }
+        true
+    }
+
+    /// Legacy SET_MODE with an ArduCopter mode number; ArduPilot acknowledges it with a
+    /// COMMAND_ACK for DO_SET_MODE. False when the vehicle is PX4.
+    pub(in crate::link) fn ap_set_mode(
+        &mut self,
+        from: &Client,
+        custom_mode: u32,
+        v: &mut impl VehicleApi,
+    ) -> bool {
+        let Some(ap) = self.ap.as_mut() else {
+            return false;
+        };
+        let (result, text) = ap.set_mode(custom_mode, v);
+        let ack = COMMAND_ACK_DATA {
+            command: MavCmd::MAV_CMD_DO_SET_MODE,
+            result,
+            progress: 0,
+            result_param2: 0,
+            target_system: from.sysid,
+            target_component: from.compid,
+        };
+        self.net.send_to(from, &MavMessage::COMMAND_ACK(ack));
+        if let Some(t) = text {
+            self.net.send_text_to(from, WARNING, &t);
+        }
+        true
+    }
+
+    /// A GUIDED target (SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET). False when PX4.
+    pub(in crate::link) fn ap_target(
+        &mut self,
+        from: &Client,
+        sp: Option<Setpoint>,
+        now_us: u64,
+        v: &mut impl VehicleApi,
+    ) -> bool {
+        let Some(ap) = self.ap.as_mut() else {
+            return false;
+        };
+        let Some(sp) = sp else {
+            self.stats.setpoints_dropped += 1;
+            return true;
+        };
+        if let Err(why) = ap.guided_target(sp, now_us, v) {
+            self.stats.setpoints_dropped += 1;
+            if !self.warned_setpoint {
+                self.warned_setpoint = true;
+                self.net.send_text_to(from, WARNING, &why);
+            }
+        } else {
+            self.warned_setpoint = false;
+        }
+        true
+    }
+
+    /// HEARTBEAT for the streams: ArduCopter's when the vehicle is one.
+    pub(in crate::link) fn ap_heartbeat(
+        &mut self,
+        s: &crate::autopilot::status::VehicleStatus,
+    ) -> Option<MavMessage> {
+        self.ap.as_mut().map(|ap| ap.heartbeat(s))
+    }
+
+    /// AUTOPILOT_VERSION of the personality.
+    pub(in crate::link) fn version_message(&self) -> MavMessage {
+        if self.ap.is_some() {
+            super::autopilot_version(self.net.sysid)
+        } else {
+            super::super::telemetry::autopilot_version(self.net.sysid)
+        }
+    }
+}
