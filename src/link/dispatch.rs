@@ -16,7 +16,7 @@ use super::mission::{self, WireItem};
 use super::streams::{self, STREAMS};
 use super::transport::Client;
 use super::vehicle::VehicleLink;
-use super::{modes, setpoint, telemetry};
+use super::{modes, setpoint};
 
 fn is_for_us(sysid: u8, msg: &MavMessage) -> bool {
     msg.target_system_id().is_none_or(|t| t == 0 || t == sysid)
@@ -107,6 +107,9 @@ impl VehicleLink {
     }
 
     fn dispatch(&mut self, from: Client, msg: MavMessage, now_us: u64, v: &mut impl VehicleApi) {
+        if self.ap_param(&from, &msg, v) {
+            return;
+        }
         match msg {
             MavMessage::COMMAND_LONG(m) => {
                 let c = CmdIn {
@@ -153,12 +156,16 @@ impl VehicleLink {
                 self.mission.on_count(from, &m, now_us, &mut self.net, v)
             }
             MavMessage::MISSION_ITEM_INT(m) => {
-                self.mission
-                    .on_item(from, &WireItem::from_int(&m), now_us, &mut self.net, v)
+                let w = WireItem::from_int(&m);
+                if !self.ap_guided_item(&from, m.current, &w, v) {
+                    self.mission.on_item(from, &w, now_us, &mut self.net, v)
+                }
             }
             MavMessage::MISSION_ITEM(m) => {
-                self.mission
-                    .on_item(from, &WireItem::from_float(&m), now_us, &mut self.net, v)
+                let w = WireItem::from_float(&m);
+                if !self.ap_guided_item(&from, m.current, &w, v) {
+                    self.mission.on_item(from, &w, now_us, &mut self.net, v)
+                }
             }
             MavMessage::MISSION_REQUEST_LIST(m) => {
                 self.mission
@@ -177,21 +184,19 @@ impl VehicleLink {
                     .on_clear(from, m.mission_type, &mut self.net, v)
             }
             MavMessage::MISSION_SET_CURRENT(m) => {
-                let r = v.command(Command::SetMissionCurrent(m.seq));
+                let stored = m.seq.saturating_sub(self.mission.home_items);
+                let r = v.command(Command::SetMissionCurrent(stored));
                 let (_, text) = commands::map_result(&r);
                 if let Some(t) = text {
                     self.net.send_text_to(&from, 4, t);
                 }
-                let mut msg = telemetry::mission_current(v.status());
+                let mut msg = self.mission_current_msg(v.status(), None);
                 if let (MavMessage::MISSION_CURRENT(mc), true) = (&mut msg, text.is_none()) {
                     mc.seq = m.seq;
                 }
                 self.net.send_to(&from, &msg);
             }
-            MavMessage::PARAM_REQUEST_LIST(_) => {
-                self.ap_banner(Some(&from));
-                self.params.on_request_list(from)
-            }
+            MavMessage::PARAM_REQUEST_LIST(_) => self.params.on_request_list(from),
             MavMessage::PARAM_REQUEST_READ(m) => {
                 self.params.on_request_read(from, &m, &mut self.net, v)
             }
@@ -257,19 +262,27 @@ impl VehicleLink {
 
     fn on_request_data_stream(&mut self, chan: usize, m: &REQUEST_DATA_STREAM_DATA, now_us: u64) {
         use streams::Stream::*;
-        let group: &[streams::Stream] = match m.req_stream_id {
-            // Every stream but HEARTBEAT, which is not a data stream.
-            MavDataStream::MAV_DATA_STREAM_ALL => &streams::ALL_DATA_STREAMS,
-            MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => &[HighresImu, GpsRawInt],
-            MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => {
-                &[SysStatus, BatteryStatus, ExtendedSysState, MissionCurrent]
+        let ap_group = self
+            .ap
+            .as_ref()
+            .map(|_| super::ardupilot::streams::group(m.req_stream_id));
+        let group: &[streams::Stream] = if let Some(g) = ap_group {
+            g
+        } else {
+            match m.req_stream_id {
+                // Every stream but HEARTBEAT, which is not a data stream.
+                MavDataStream::MAV_DATA_STREAM_ALL => &streams::ALL_DATA_STREAMS,
+                MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => &[HighresImu, GpsRawInt],
+                MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => {
+                    &[SysStatus, BatteryStatus, ExtendedSysState, MissionCurrent]
+                }
+                MavDataStream::MAV_DATA_STREAM_RC_CHANNELS
+                | MavDataStream::MAV_DATA_STREAM_RAW_CONTROLLER => &[ServoOutputRaw],
+                MavDataStream::MAV_DATA_STREAM_POSITION => &[GlobalPositionInt, LocalPositionNed],
+                MavDataStream::MAV_DATA_STREAM_EXTRA1 => &[Attitude, AttitudeQuaternion],
+                MavDataStream::MAV_DATA_STREAM_EXTRA2 => &[VfrHud],
+                MavDataStream::MAV_DATA_STREAM_EXTRA3 => &[Altitude, SystemTime, HomePosition],
             }
-            MavDataStream::MAV_DATA_STREAM_RC_CHANNELS
-            | MavDataStream::MAV_DATA_STREAM_RAW_CONTROLLER => &[ServoOutputRaw],
-            MavDataStream::MAV_DATA_STREAM_POSITION => &[GlobalPositionInt, LocalPositionNed],
-            MavDataStream::MAV_DATA_STREAM_EXTRA1 => &[Attitude, AttitudeQuaternion],
-            MavDataStream::MAV_DATA_STREAM_EXTRA2 => &[VfrHud],
-            MavDataStream::MAV_DATA_STREAM_EXTRA3 => &[Altitude, SystemTime, HomePosition],
         };
         let Some(table) = self.streams.get_mut(chan) else {
             return;

@@ -27,6 +27,15 @@ struct Upload {
     last_request_us: u64,
     retries: u8,
     seq_errors: u8,
+    /// Leading wire items received and dropped (ArduPilot's item 0, replaced by home).
+    dropped: u16,
+}
+
+impl Upload {
+    /// The wire seq expected next.
+    fn next_seq(&self) -> u16 {
+        self.items.len() as u16 + self.dropped
+    }
 }
 
 /// Upload state of one vehicle (download is stateless).
@@ -36,6 +45,9 @@ pub struct MissionProtocol {
     /// The last completed upload: (client, last seq, final answer), so a client that
     /// missed the MISSION_ACK and resends its last item gets the answer again.
     done: Option<(Client, u16, MavMissionResult)>,
+    /// Wire items before the stored ones: 1 for ArduPilot (item 0 is home, written by the
+    /// vehicle: an uploaded item 0 is dropped, downloads return home), 0 for PX4.
+    pub home_items: u16,
 }
 
 fn ack(to: &Client, result: MavMissionResult, mission_type: MavMissionType) -> MavMessage {
@@ -252,7 +264,7 @@ impl MissionProtocol {
             );
             return;
         }
-        if m.count == 0 {
+        if m.count <= self.home_items {
             v.clear_mission();
             net.send_to(
                 &from,
@@ -271,6 +283,7 @@ impl MissionProtocol {
             last_request_us: now_us,
             retries: 0,
             seq_errors: 0,
+            dropped: 0,
         });
         net.send_to(&from, &request(&from, 0));
     }
@@ -295,7 +308,7 @@ impl MissionProtocol {
         if u.client != from || w.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
             return;
         }
-        let expected = u.items.len() as u16;
+        let expected = u.next_seq();
         if w.seq < expected {
             // A duplicate of an item already accepted (the client answered a re-request that
             // crossed its own reply): ignore it, as PX4 does.
@@ -321,6 +334,14 @@ impl MissionProtocol {
             }
             return;
         }
+        if w.seq < self.home_items {
+            // ArduPilot's home slot: the vehicle's own home replaces it.
+            u.dropped += 1;
+            u.retries = 0;
+            u.last_request_us = now_us;
+            net.send_to(&from, &request(&from, u.next_seq()));
+            return;
+        }
         let item = w.to_item().and_then(|it| {
             v.validate_item(&it).map(|_| it).map_err(|e| ItemError {
                 reason: format!("item {}: {}", w.seq, e.reason),
@@ -338,8 +359,8 @@ impl MissionProtocol {
                 u.items.push(it);
                 u.retries = 0;
                 u.last_request_us = now_us;
-                if u.items.len() < usize::from(u.count) {
-                    net.send_to(&from, &request(&from, u.items.len() as u16));
+                if u.next_seq() < u.count {
+                    net.send_to(&from, &request(&from, u.next_seq()));
                     return;
                 }
                 let Some(done) = self.upload.take() else {
@@ -369,7 +390,7 @@ impl MissionProtocol {
         }
         if u.retries >= MAX_RETRIES {
             let c = u.client;
-            let seq = u.items.len();
+            let seq = u.next_seq();
             self.upload = None;
             net.send_to(
                 &c,
@@ -388,7 +409,7 @@ impl MissionProtocol {
         }
         u.retries += 1;
         u.last_request_us = now_us;
-        let (c, seq) = (u.client, u.items.len() as u16);
+        let (c, seq) = (u.client, u.next_seq());
         net.send_to(&c, &request(&c, seq));
     }
 
@@ -401,7 +422,7 @@ impl MissionProtocol {
         v: &impl VehicleApi,
     ) {
         let count = if mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
-            v.mission().len() as u16
+            v.mission().len() as u16 + self.home_items
         } else {
             0
         };
@@ -428,9 +449,13 @@ impl MissionProtocol {
         v: &impl VehicleApi,
     ) {
         let items = v.mission();
-        let Some(it) = items
-            .get(usize::from(seq))
-            .filter(|_| mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION)
+        let home = home_item(v.status().home);
+        let it = if seq < self.home_items {
+            home.as_ref()
+        } else {
+            items.get(usize::from(seq - self.home_items))
+        };
+        let Some(it) = it.filter(|_| mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION)
         else {
             net.send_to(
                 &from,
@@ -442,7 +467,7 @@ impl MissionProtocol {
             );
             return;
         };
-        let current = u8::from(v.status().mission_current == seq);
+        let current = u8::from(v.status().mission_current + self.home_items == seq);
         let (p1, p2, p3, p4) = (
             p32(it.params[0]),
             p32(it.params[1]),
@@ -510,6 +535,20 @@ impl MissionProtocol {
             &ack(&from, MavMissionResult::MAV_MISSION_ACCEPTED, mission_type),
         );
     }
+}
+
+/// ArduPilot's item 0: a NAV_WAYPOINT at home, absolute altitude (a zero item while no
+/// home is known, as ArduPilot sends before its first fix).
+fn home_item(home: Option<crate::autopilot::command::GeoPoint>) -> Option<MissionItem> {
+    Some(MissionItem {
+        command: 16,
+        frame: MissionFrame::Global,
+        params: [Some(0.0); 4],
+        lat_deg: Some(home.map_or(0.0, |h| h.lat_deg)),
+        lon_deg: Some(home.map_or(0.0, |h| h.lon_deg)),
+        alt_m: Some(home.map_or(0.0, |h| h.alt_amsl_m)),
+        autocontinue: true,
+    })
 }
 
 /// Upload an item whose payload did not parse (a command or frame id the dialect does

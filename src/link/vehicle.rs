@@ -114,7 +114,7 @@ impl VehicleLink {
             });
         }
         self.mission.tick(now_us, &mut self.net);
-        self.params.tick(&mut self.net, vehicle.params());
+        self.params_tick(vehicle);
         for e in vehicle.take_events() {
             self.on_event(e, vehicle, now_us);
         }
@@ -135,12 +135,13 @@ impl VehicleLink {
             }
             for (i, (kind, _, _)) in STREAMS.iter().enumerate() {
                 if self.streams[chan].take_due(i, now_us) {
-                    let ap_hb = match kind {
+                    let own = match kind {
                         Stream::Heartbeat => self.ap_heartbeat(s),
+                        Stream::MissionCurrent => Some(self.mission_current_msg(s, None)),
                         _ => None,
                     };
                     if let Some(msg) =
-                        ap_hb.or_else(|| telemetry::encode_stream(*kind, s, now_us, errors))
+                        own.or_else(|| telemetry::encode_stream(*kind, s, now_us, errors))
                     {
                         self.net.send_chan(chan, &msg);
                     }
@@ -150,7 +151,7 @@ impl VehicleLink {
     }
 
     fn mission_current_on_change(&mut self, vehicle: &impl VehicleApi) {
-        let msg = telemetry::mission_current(vehicle.status());
+        let msg = self.mission_current_msg(vehicle.status(), None);
         if let MavMessage::MISSION_CURRENT(m) = &msg {
             let key = (m.seq, m.total, m.mission_state as u8);
             if self.last_mission_current != Some(key) {
@@ -164,18 +165,17 @@ impl VehicleLink {
         match e {
             Event::Text { severity, text } => self.net.broadcast_text(severity, &text),
             Event::MissionItemReached { seq } => self.net.broadcast(
-                &MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq }),
+                &MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA {
+                    seq: seq + self.mission.home_items,
+                }),
             ),
             Event::MissionCurrentChanged { seq } => {
-                let mut msg = telemetry::mission_current(vehicle.status());
-                if let MavMessage::MISSION_CURRENT(m) = &mut msg {
-                    m.seq = seq;
-                }
+                let msg = self.mission_current_msg(vehicle.status(), Some(seq));
                 self.net.broadcast(&msg);
             }
             Event::MissionStateChanged(_) | Event::MissionReplaced { .. } => {
-                self.net
-                    .broadcast(&telemetry::mission_current(vehicle.status()));
+                let msg = self.mission_current_msg(vehicle.status(), None);
+                self.net.broadcast(&msg);
             }
             Event::LandedChanged(_) => self
                 .net

@@ -65,7 +65,19 @@ impl ArduState {
             id::NAV_TAKEOFF => self.takeoff(c.p[6], v),
             CONDITION_YAW => self.condition_yaw(c, v),
             id::DO_REPOSITION => self.then_select(c, modes::GUIDED, v),
-            id::MISSION_START => self.then_select(c, modes::AUTO, v),
+            id::MISSION_START | id::DO_SET_MISSION_CURRENT => {
+                // Item numbers count ArduPilot's home as item 0.
+                let mut c = *c;
+                if c.p[0].is_finite() && c.p[0] >= 1.0 {
+                    c.p[0] -= 1.0;
+                }
+                let select = if c.id == id::MISSION_START {
+                    modes::AUTO
+                } else {
+                    self.mode_number(v.status())
+                };
+                self.then_select(&c, select, v)
+            }
             _ => return None,
         })
     }

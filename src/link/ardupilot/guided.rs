@@ -12,6 +12,9 @@ use crate::autopilot::api::VehicleApi;
 use crate::autopilot::command::{Command, CommandResult, Setpoint};
 use crate::autopilot::status::{FlightMode, LandedState};
 
+use mavlink::dialects::common::MavMissionResult;
+
+use super::super::mission::WireItem;
 use super::modes;
 use super::ArduState;
 
@@ -19,6 +22,67 @@ use super::ArduState;
 pub type Ignored = String;
 
 impl ArduState {
+    /// A "fly to here" item (MISSION_ITEM current = 2): in GUIDED while flying, go to
+    /// x/y at z (frame GLOBAL 0/5 AMSL, GLOBAL_RELATIVE_ALT 3/6 above home) and hold.
+    pub fn guided_item(
+        &mut self,
+        w: &WireItem,
+        v: &mut impl VehicleApi,
+    ) -> Result<(), (MavMissionResult, String)> {
+        let s = v.status();
+        let num = self.mode_number(s);
+        let err = |r, t: &str| Err((r, t.to_string()));
+        if num != modes::GUIDED {
+            return err(
+                MavMissionResult::MAV_MISSION_ERROR,
+                "Guided item ignored: not in GUIDED",
+            );
+        }
+        if !s.armed || s.landed == LandedState::OnGround {
+            return err(
+                MavMissionResult::MAV_MISSION_ERROR,
+                "Guided item ignored: vehicle not flying",
+            );
+        }
+        let Some(home) = s.home else {
+            return err(
+                MavMissionResult::MAV_MISSION_ERROR,
+                "Guided item: no home yet",
+            );
+        };
+        let alt = match w.frame {
+            0 | 5 => f64::from(w.z),
+            3 | 6 => home.alt_amsl_m + f64::from(w.z),
+            _ => {
+                return err(
+                    MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
+                    "Guided item: frame not supported",
+                )
+            }
+        };
+        let ok = |x: f64, r: f64| x.is_finite() && x.abs() <= r;
+        if !(ok(w.x_deg, 90.0) && ok(w.y_deg, 180.0) && alt.is_finite()) {
+            return err(
+                MavMissionResult::MAV_MISSION_INVALID,
+                "Guided item: position out of range",
+            );
+        }
+        let cmd = Command::Reposition {
+            lat_deg: Some(w.x_deg),
+            lon_deg: Some(w.y_deg),
+            alt_amsl_m: Some(alt),
+            speed_m_s: None,
+            yaw_rad: None,
+        };
+        match v.command(cmd) {
+            CommandResult::Accepted => Ok(()),
+            r => Err((
+                MavMissionResult::MAV_MISSION_DENIED,
+                format!("Guided item refused: {r:?}"),
+            )),
+        }
+    }
+
     /// Use a GUIDED target.
     pub fn guided_target(
         &mut self,

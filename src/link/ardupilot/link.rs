@@ -23,9 +23,13 @@ impl VehicleLink {
     /// (REQUEST_DATA_STREAM, SET_MESSAGE_INTERVAL): only HEARTBEAT streams at first.
     pub fn set_autopilot(&mut self, a: Autopilot, now_us: u64) {
         match a {
-            Autopilot::Px4 => self.ap = None,
+            Autopilot::Px4 => {
+                self.ap = None;
+                self.mission.home_items = 0;
+            }
             Autopilot::ArduPilot => {
                 self.ap = Some(ArduState::default());
+                self.mission.home_items = 1;
                 // HEARTBEAT is stream 0; every other stream starts off.
                 for t in &mut self.streams {
                     for i in 1..STREAMS.len() {
@@ -147,6 +151,102 @@ impl VehicleLink {
         } else {
             self.warned_setpoint = false;
         }
+        true
+    }
+
+    /// PARAM_REQUEST_LIST / _READ / PARAM_SET on ArduCopter's table (banner first on a
+    /// list request, as ArduPilot). False when PX4 or another message.
+    pub(in crate::link) fn ap_param(
+        &mut self,
+        from: &Client,
+        msg: &MavMessage,
+        v: &mut impl VehicleApi,
+    ) -> bool {
+        if self.ap.is_none() {
+            return false;
+        }
+        match msg {
+            MavMessage::PARAM_REQUEST_LIST(_) => {
+                self.ap_banner(Some(from));
+                if let Some(ap) = self.ap.as_mut() {
+                    ap.params.on_request_list(*from);
+                }
+            }
+            MavMessage::PARAM_REQUEST_READ(m) => {
+                if let Some(ap) = self.ap.as_ref() {
+                    ap.params.on_request_read(from, m, &mut self.net, v);
+                }
+            }
+            MavMessage::PARAM_SET(m) => {
+                if let Some(ap) = self.ap.as_ref() {
+                    ap.params.on_set(from, m, &mut self.net, v);
+                }
+            }
+            _ => return false,
+        }
+        true
+    }
+
+    /// Parameter list pacing of the personality in use.
+    pub(in crate::link) fn params_tick(&mut self, v: &impl VehicleApi) {
+        match self.ap.as_mut() {
+            Some(ap) => ap.params.tick(&mut self.net, v),
+            None => self.params.tick(&mut self.net, v.params()),
+        }
+    }
+
+    /// MISSION_CURRENT (with `seq` instead of the status's when given), counted on the
+    /// wire: ArduPilot's item 0 is home, so seq and total are one more than stored.
+    pub(in crate::link) fn mission_current_msg(
+        &self,
+        s: &crate::autopilot::status::VehicleStatus,
+        seq: Option<u16>,
+    ) -> MavMessage {
+        let mut msg = super::super::telemetry::mission_current(s);
+        if let MavMessage::MISSION_CURRENT(m) = &mut msg {
+            if let Some(q) = seq {
+                m.seq = q;
+            }
+            let k = self.mission.home_items;
+            if k > 0 {
+                m.seq = m.seq.saturating_add(k);
+                m.total = s.mission_count.saturating_add(k);
+            }
+        }
+        msg
+    }
+
+    /// MISSION_ITEM(_INT) with current = 2 outside an upload: ArduPilot's "fly to here"
+    /// in GUIDED (x/y/z in the item's frame), answered with MISSION_ACK. False when PX4
+    /// or an ordinary item.
+    pub(in crate::link) fn ap_guided_item(
+        &mut self,
+        from: &Client,
+        current: u8,
+        w: &super::super::mission::WireItem,
+        v: &mut impl VehicleApi,
+    ) -> bool {
+        if current != 2 {
+            return false;
+        }
+        let Some(ap) = self.ap.as_mut() else {
+            return false;
+        };
+        let result = match ap.guided_item(w, v) {
+            Ok(()) => MavMissionResult::MAV_MISSION_ACCEPTED,
+            Err((r, why)) => {
+                self.net.send_text_to(from, WARNING, &why);
+                r
+            }
+        };
+        let ack = MISSION_ACK_DATA {
+            target_system: from.sysid,
+            target_component: from.compid,
+            mavtype: result,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            opaque_id: 0,
+        };
+        self.net.send_to(from, &MavMessage::MISSION_ACK(ack));
         true
     }
 

@@ -10,6 +10,8 @@ pub mod commands;
 mod guided;
 mod link;
 pub mod modes;
+pub mod params;
+pub mod streams;
 
 use mavlink::dialects::common::*;
 
@@ -57,6 +59,8 @@ pub struct ArduState {
     pub modes: modes::ModeReport,
     /// The boot banner has been broadcast.
     pub banner_sent: bool,
+    /// The parameter protocol on ArduCopter's names.
+    pub params: params::ApParamProtocol,
 }
 
 impl ArduState {
