@@ -53,6 +53,8 @@ use MavParamType::{
 /// The table, in PARAM_VALUE index order.
 pub const PARAMS: &[ApParam] = &[
     p("ANGLE_MAX", I16, "cdeg", Scaled("MPC_TILTMAX_AIR", 100.0)),
+    // 1 = all checks: the pre-arm checks always run here (force-arm skips them).
+    p("ARMING_CHECK", I32, "", Fixed(1.0)),
     p("ATC_ANG_PIT_P", F32, "1/s", Scaled("MC_PITCH_P", 1.0)),
     p("ATC_ANG_RLL_P", F32, "1/s", Scaled("MC_ROLL_P", 1.0)),
     p("ATC_ANG_YAW_P", F32, "1/s", Scaled("MC_YAW_P", 1.0)),
