@@ -127,6 +127,10 @@ impl VehicleLink {
                 Some(self.version_message()),
             );
         }
+        if msgid == 42 {
+            let m = self.mission_current_msg(v.status(), None);
+            return (MavResult::MAV_RESULT_ACCEPTED, None, Some(m));
+        }
         let Some(i) = streams::stream_of(msgid) else {
             return (MavResult::MAV_RESULT_UNSUPPORTED, None, None);
         };

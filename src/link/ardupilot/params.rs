@@ -230,13 +230,15 @@ impl ApParamProtocol {
     pub fn tick(&mut self, net: &mut Transport, v: &impl VehicleApi) {
         for (client, next) in &mut self.lists {
             for _ in 0..super::super::param::LIST_PER_POLL {
-                match param_value(v, *next) {
-                    Some(msg) => {
-                        net.send_to(client, &msg);
-                        *next += 1;
-                    }
-                    None => break,
+                if *next >= PARAMS.len() {
+                    break;
                 }
+                // A parameter whose backing the vehicle lacks is skipped (never here:
+                // the unit test below checks every backing exists).
+                if let Some(msg) = param_value(v, *next) {
+                    net.send_to(client, &msg);
+                }
+                *next += 1;
             }
         }
         self.lists.retain(|(_, next)| *next < PARAMS.len());
