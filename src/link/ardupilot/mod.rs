@@ -66,7 +66,7 @@ pub struct ArduState {
 impl ArduState {
     /// HEARTBEAT as ArduCopter sends it.
     pub fn heartbeat(&mut self, s: &VehicleStatus) -> MavMessage {
-        let num = self.modes.number(s.mode);
+        let num = self.modes.number(s.mode, s.armed);
         MavMessage::HEARTBEAT(HEARTBEAT_DATA {
             custom_mode: num,
             mavtype: MavType::MAV_TYPE_QUADROTOR,
@@ -83,7 +83,7 @@ impl ArduState {
 
     /// The ArduCopter mode number reported now.
     pub fn mode_number(&mut self, s: &VehicleStatus) -> u32 {
-        self.modes.number(s.mode)
+        self.modes.number(s.mode, s.armed)
     }
 }
 

@@ -115,7 +115,9 @@ pub fn default_number(mode: FlightMode) -> u32 {
 }
 
 /// The reported mode: the selected ArduCopter mode while the flight mode stays in its
-/// family, else the default number of the flight mode (and the selection is forgotten).
+/// family, or while the vehicle holds disarmed (ArduCopter stays in RTL or LAND after
+/// the landing and disarm; our autopilot switches to hold), else the default number of the flight mode
+/// (and the selection is forgotten).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ModeReport {
     selected: Option<u32>,
@@ -128,9 +130,9 @@ impl ModeReport {
     }
 
     /// The ArduCopter number to report for flight mode `mode`.
-    pub fn number(&mut self, mode: FlightMode) -> u32 {
+    pub fn number(&mut self, mode: FlightMode, armed: bool) -> u32 {
         match self.selected {
-            Some(n) if family(n).contains(&mode) => n,
+            Some(n) if family(n).contains(&mode) || (!armed && mode == FlightMode::Hold) => n,
             _ => {
                 self.selected = None;
                 default_number(mode)
@@ -177,23 +179,48 @@ mod tests {
     #[test]
     fn a_selection_is_reported_while_its_family_lasts() {
         let mut r = ModeReport::default();
-        assert_eq!(r.number(FlightMode::Hold), LOITER, "no selection: default");
-        r.select(GUIDED);
-        assert_eq!(r.number(FlightMode::Hold), GUIDED);
-        assert_eq!(r.number(FlightMode::Takeoff), GUIDED, "take-off in GUIDED");
         assert_eq!(
-            r.number(FlightMode::Hold),
+            r.number(FlightMode::Hold, true),
+            LOITER,
+            "no selection: default"
+        );
+        r.select(GUIDED);
+        assert_eq!(r.number(FlightMode::Hold, true), GUIDED);
+        assert_eq!(
+            r.number(FlightMode::Takeoff, true),
+            GUIDED,
+            "take-off in GUIDED"
+        );
+        assert_eq!(
+            r.number(FlightMode::Hold, true),
             GUIDED,
             "then holds, still GUIDED"
         );
-        assert_eq!(r.number(FlightMode::ReturnToLaunch), RTL, "a failsafe RTL");
-        assert_eq!(r.number(FlightMode::Hold), LOITER, "the selection is gone");
+        assert_eq!(
+            r.number(FlightMode::ReturnToLaunch, true),
+            RTL,
+            "a failsafe RTL"
+        );
+        assert_eq!(
+            r.number(FlightMode::Hold, true),
+            LOITER,
+            "the selection is gone"
+        );
         r.select(SMART_RTL);
-        assert_eq!(r.number(FlightMode::ReturnToLaunch), SMART_RTL);
-        assert_eq!(r.number(FlightMode::Land), SMART_RTL, "lands at the end");
+        assert_eq!(r.number(FlightMode::ReturnToLaunch, true), SMART_RTL);
+        assert_eq!(
+            r.number(FlightMode::Land, true),
+            SMART_RTL,
+            "lands at the end"
+        );
+        assert_eq!(
+            r.number(FlightMode::Hold, false),
+            SMART_RTL,
+            "stays, disarmed"
+        );
         r.select(STABILIZE);
-        assert_eq!(r.number(FlightMode::Manual), STABILIZE);
-        assert_eq!(r.number(FlightMode::Hold), LOITER);
+        assert_eq!(r.number(FlightMode::Manual, true), STABILIZE);
+        assert_eq!(r.number(FlightMode::Hold, true), LOITER);
     }
 
     #[test]
