@@ -118,6 +118,17 @@ struct Sink {
     conns: Conns,
 }
 
+impl Sink {
+    fn new(chan: usize, tx: mpsc::Sender<Datagram>, waker: Waker) -> Self {
+        Self {
+            chan,
+            tx,
+            waker,
+            conns: Conns::default(),
+        }
+    }
+}
+
 /// One `tcpin` or `tcpout` link.
 pub struct TcpChannel {
     conns: Conns,
@@ -148,13 +159,8 @@ impl TcpChannel {
         std_listener.set_nonblocking(true)?;
         let local = std_listener.local_addr().ok();
         let listener = tokio::net::TcpListener::from_std(std_listener)?;
-        let conns = Conns::default();
-        let sink = Sink {
-            chan,
-            tx,
-            waker,
-            conns: conns.clone(),
-        };
+        let sink = Sink::new(chan, tx, waker);
+        let conns = sink.conns.clone();
         let task = rt.spawn(async move {
             let mut set = tokio::task::JoinSet::new();
             loop {
@@ -183,13 +189,8 @@ impl TcpChannel {
         tx: mpsc::Sender<Datagram>,
         waker: Waker,
     ) -> Self {
-        let conns = Conns::default();
-        let sink = Sink {
-            chan,
-            tx,
-            waker,
-            conns: conns.clone(),
-        };
+        let sink = Sink::new(chan, tx, waker);
+        let conns = sink.conns.clone();
         let task = rt.spawn(async move {
             loop {
                 if let Ok(stream) = tokio::net::TcpStream::connect(addr).await {

@@ -85,6 +85,12 @@ impl VehicleLink {
         };
         self.acks
             .store(from.sysid, from.compid, c, result, self.rx_at);
+        self.answer(from, cmd, result, text);
+        true
+    }
+
+    /// COMMAND_ACK `result` for `cmd` to `from`, then the STATUSTEXT if any.
+    fn answer(&mut self, from: &Client, cmd: MavCmd, result: MavResult, text: Option<String>) {
         let ack = COMMAND_ACK_DATA {
             command: cmd,
             result,
@@ -97,7 +103,6 @@ impl VehicleLink {
         if let Some(t) = text {
             self.net.send_text_to(from, WARNING, &t);
         }
-        true
     }
 
     /// Legacy SET_MODE with an ArduCopter mode number; ArduPilot acknowledges it with a
@@ -112,18 +117,7 @@ impl VehicleLink {
             return false;
         };
         let (result, text) = ap.set_mode(custom_mode, v);
-        let ack = COMMAND_ACK_DATA {
-            command: MavCmd::MAV_CMD_DO_SET_MODE,
-            result,
-            progress: 0,
-            result_param2: 0,
-            target_system: from.sysid,
-            target_component: from.compid,
-        };
-        self.net.send_to(from, &MavMessage::COMMAND_ACK(ack));
-        if let Some(t) = text {
-            self.net.send_text_to(from, WARNING, &t);
-        }
+        self.answer(from, MavCmd::MAV_CMD_DO_SET_MODE, result, text);
         true
     }
 

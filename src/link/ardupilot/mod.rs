@@ -128,20 +128,14 @@ pub fn autopilot_version(sysid: u8) -> MavMessage {
     let (a, b, c) = VERSION;
     // ArduPilot packs major, minor, patch, FIRMWARE_VERSION_TYPE_OFFICIAL (255).
     let version = (u32::from(a) << 24) | (u32::from(b) << 16) | (u32::from(c) << 8) | 0xFF;
-    MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
-        capabilities: MavProtocolCapability::from_bits_retain(caps),
-        uid: 0x5153_4954_4C00_0000 | u64::from(sysid), // "QSITL" + sysid
-        flight_sw_version: version,
-        middleware_sw_version: 0,
-        os_sw_version: 0,
-        board_version: 0,
-        vendor_id: 0,
-        product_id: 0,
-        flight_custom_version: *b"quadsitl",
-        middleware_custom_version: [0; 8],
-        os_custom_version: [0; 8],
-        ..Default::default()
-    })
+    // The rest (UID from the system id, custom version "quadsitl") as under PX4.
+    let mut msg = super::telemetry::autopilot_version(sysid);
+    if let MavMessage::AUTOPILOT_VERSION(v) = &mut msg {
+        v.capabilities = MavProtocolCapability::from_bits_retain(caps);
+        v.flight_sw_version = version;
+        v.middleware_sw_version = 0;
+    }
+    msg
 }
 
 #[cfg(test)]
