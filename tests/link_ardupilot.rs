@@ -307,3 +307,47 @@ fn parameters_use_arducopter_names_and_c_cast() {
     assert!(t[0].starts_with("ArduCopter V4."), "{t:?}");
     assert_eq!(t[1], "Frame: QUAD/X");
 }
+
+#[test]
+fn sr_parameters_set_stream_rates_per_link() {
+    let mut h = ardu();
+    let value = |rx: &[Rx], name: &str| {
+        rx.iter().find_map(|r| match &r.msg {
+            MavMessage::PARAM_VALUE(p) if p.param_id.to_str().ok() == Some(name) => Some(p.clone()),
+            _ => None,
+        })
+    };
+    let read = MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+        param_index: -1,
+        target_system: 1,
+        target_component: 1,
+        param_id: "SR0_POSITION".into(),
+    });
+    let p = value(&h.exchange(0, &read), "SR0_POSITION").expect("SR0_POSITION");
+    assert_eq!(p.param_type, MavParamType::MAV_PARAM_TYPE_INT16);
+    assert_eq!(p.param_value, 0.0, "off until asked");
+    let set = MavMessage::PARAM_SET(PARAM_SET_DATA {
+        param_value: 4.0,
+        target_system: 1,
+        target_component: 1,
+        param_id: "SR0_POSITION".into(),
+        param_type: MavParamType::MAV_PARAM_TYPE_INT16,
+    });
+    let p = value(&h.exchange(0, &set), "SR0_POSITION").expect("echo");
+    assert_eq!(p.param_value, 4.0);
+    h.gcs[0].take();
+    h.run_for(2_000_000);
+    assert_eq!(
+        count(&h.gcs[0].take(), 33),
+        8,
+        "GLOBAL_POSITION_INT at 4 Hz"
+    );
+    // Only links that exist: this vehicle has one.
+    let read1 = MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+        param_index: -1,
+        target_system: 1,
+        target_component: 1,
+        param_id: "SR1_POSITION".into(),
+    });
+    assert!(value(&h.exchange(0, &read1), "SR1_POSITION").is_none());
+}

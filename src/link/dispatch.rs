@@ -107,7 +107,7 @@ impl VehicleLink {
     }
 
     fn dispatch(&mut self, from: Client, msg: MavMessage, now_us: u64, v: &mut impl VehicleApi) {
-        if self.ap_param(&from, &msg, v) {
+        if self.ap_param(&from, &msg, now_us, v) {
             return;
         }
         match msg {

@@ -11,6 +11,7 @@ use super::super::commands::CmdIn;
 use super::super::streams::STREAMS;
 use super::super::transport::Client;
 use super::super::vehicle::VehicleLink;
+use super::params::Links;
 use super::{ArduState, Autopilot};
 
 /// STATUSTEXT severities ArduPilot uses for these texts.
@@ -154,28 +155,28 @@ impl VehicleLink {
         &mut self,
         from: &Client,
         msg: &MavMessage,
+        now_us: u64,
         v: &mut impl VehicleApi,
     ) -> bool {
         if self.ap.is_none() {
             return false;
         }
+        if matches!(msg, MavMessage::PARAM_REQUEST_LIST(_)) {
+            self.ap_banner(Some(from));
+        }
+        let Some(ap) = self.ap.as_mut() else {
+            return false;
+        };
+        let mut links = Links {
+            streams: &mut self.streams,
+            now_us,
+        };
         match msg {
-            MavMessage::PARAM_REQUEST_LIST(_) => {
-                self.ap_banner(Some(from));
-                if let Some(ap) = self.ap.as_mut() {
-                    ap.params.on_request_list(*from);
-                }
-            }
+            MavMessage::PARAM_REQUEST_LIST(_) => ap.params.on_request_list(*from),
             MavMessage::PARAM_REQUEST_READ(m) => {
-                if let Some(ap) = self.ap.as_ref() {
-                    ap.params.on_request_read(from, m, &mut self.net, v);
-                }
+                ap.params.on_request_read(from, m, &links, &mut self.net, v)
             }
-            MavMessage::PARAM_SET(m) => {
-                if let Some(ap) = self.ap.as_ref() {
-                    ap.params.on_set(from, m, &mut self.net, v);
-                }
-            }
+            MavMessage::PARAM_SET(m) => ap.params.on_set(from, m, &mut links, &mut self.net, v),
             _ => return false,
         }
         true
@@ -184,7 +185,13 @@ impl VehicleLink {
     /// Parameter list pacing of the personality in use.
     pub(in crate::link) fn params_tick(&mut self, v: &impl VehicleApi) {
         match self.ap.as_mut() {
-            Some(ap) => ap.params.tick(&mut self.net, v),
+            Some(ap) => {
+                let links = Links {
+                    streams: &mut self.streams,
+                    now_us: 0, // listing only reads
+                };
+                ap.params.tick(&links, &mut self.net, v)
+            }
             None => self.params.tick(&mut self.net, v.params()),
         }
     }

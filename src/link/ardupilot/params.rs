@@ -12,7 +12,9 @@ use mavlink::dialects::common::*;
 
 use crate::autopilot::api::VehicleApi;
 
+use super::super::streams::StreamTable;
 use super::super::transport::{Client, Transport};
+use super::streams::{sr_name, sr_parse, sr_set, sr_value, SR_GROUPS};
 
 /// Where an ArduCopter parameter's value comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -175,6 +177,71 @@ fn name_of(id: &mavlink::types::CharArray<16>) -> &str {
     id.to_str().unwrap_or("")
 }
 
+/// The link's stream tables, for the SRn_* parameters (SRn = link n), which follow
+/// [`PARAMS`] in index order: 8 per link.
+pub struct Links<'a> {
+    pub streams: &'a mut [StreamTable],
+    pub now_us: u64,
+}
+
+impl Links<'_> {
+    fn count(&self) -> usize {
+        PARAMS.len() + SR_GROUPS.len() * self.streams.len()
+    }
+
+    fn index_of(&self, name: &str) -> Option<usize> {
+        if let Some(i) = index_of(name) {
+            return Some(i);
+        }
+        let (chan, g) = sr_parse(name)?;
+        (chan < self.streams.len()).then(|| PARAMS.len() + chan * SR_GROUPS.len() + g)
+    }
+
+    /// PARAM_VALUE of index `i` (either table), C-cast.
+    fn value(&self, v: &impl VehicleApi, i: usize) -> Option<MavMessage> {
+        let count = self.count() as u16;
+        let msg = if i < PARAMS.len() {
+            param_value(v, i)?
+        } else {
+            let k = i - PARAMS.len();
+            let (chan, g) = (k / SR_GROUPS.len(), k % SR_GROUPS.len());
+            let table = self.streams.get(chan)?;
+            MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+                param_value: sr_value(table, g) as f32,
+                param_count: count,
+                param_index: i as u16,
+                param_id: sr_name(chan, g).as_str().into(),
+                param_type: I16,
+            })
+        };
+        Some(match msg {
+            MavMessage::PARAM_VALUE(mut p) => {
+                p.param_count = count;
+                MavMessage::PARAM_VALUE(p)
+            }
+            m => m,
+        })
+    }
+
+    fn set(&mut self, v: &mut impl VehicleApi, i: usize, x: f64) -> Result<(), String> {
+        if i < PARAMS.len() {
+            return set(v, i, x);
+        }
+        let k = i - PARAMS.len();
+        let (chan, g) = (k / SR_GROUPS.len(), k % SR_GROUPS.len());
+        if !(x.is_finite() && x.fract() == 0.0 && (0.0..=50.0).contains(&x)) {
+            return Err(format!(
+                "{}: {x} is not an integer rate 0..50 Hz",
+                sr_name(chan, g)
+            ));
+        }
+        let now = self.now_us;
+        let table = self.streams.get_mut(chan).ok_or("no such link")?;
+        sr_set(table, g, x, now);
+        Ok(())
+    }
+}
+
 /// Paced PARAM_REQUEST_LIST answers and the single-parameter requests, on this table.
 #[derive(Debug, Default)]
 pub struct ApParamProtocol {
@@ -191,15 +258,16 @@ impl ApParamProtocol {
         &self,
         from: &Client,
         m: &PARAM_REQUEST_READ_DATA,
+        links: &Links<'_>,
         net: &mut Transport,
         v: &impl VehicleApi,
     ) {
         let i = if m.param_index < 0 {
-            index_of(name_of(&m.param_id))
+            links.index_of(name_of(&m.param_id))
         } else {
             Some(m.param_index as usize)
         };
-        if let Some(msg) = i.and_then(|i| param_value(v, i)) {
+        if let Some(msg) = i.and_then(|i| links.value(v, i)) {
             net.send_to(from, &msg);
         }
     }
@@ -209,16 +277,17 @@ impl ApParamProtocol {
         &self,
         from: &Client,
         m: &PARAM_SET_DATA,
+        links: &mut Links<'_>,
         net: &mut Transport,
         v: &mut impl VehicleApi,
     ) {
         let name = name_of(&m.param_id);
-        let Some(i) = index_of(name) else {
+        let Some(i) = links.index_of(name) else {
             net.send_text_to(from, 4, &format!("Unknown parameter {name}"));
             return;
         };
-        let result = set(v, i, f64::from(m.param_value));
-        if let Some(msg) = param_value(v, i) {
+        let result = links.set(v, i, f64::from(m.param_value));
+        if let Some(msg) = links.value(v, i) {
             net.broadcast(&msg);
         }
         if let Err(e) = result {
@@ -227,21 +296,22 @@ impl ApParamProtocol {
     }
 
     /// Send the next few PARAM_VALUEs of every list in progress.
-    pub fn tick(&mut self, net: &mut Transport, v: &impl VehicleApi) {
+    pub fn tick(&mut self, links: &Links<'_>, net: &mut Transport, v: &impl VehicleApi) {
+        let count = links.count();
         for (client, next) in &mut self.lists {
             for _ in 0..super::super::param::LIST_PER_POLL {
-                if *next >= PARAMS.len() {
+                if *next >= count {
                     break;
                 }
                 // A parameter whose backing the vehicle lacks is skipped (never here:
                 // the unit test below checks every backing exists).
-                if let Some(msg) = param_value(v, *next) {
+                if let Some(msg) = links.value(v, *next) {
                     net.send_to(client, &msg);
                 }
                 *next += 1;
             }
         }
-        self.lists.retain(|(_, next)| *next < PARAMS.len());
+        self.lists.retain(|(_, next)| *next < count);
     }
 }
 
