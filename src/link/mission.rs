@@ -30,6 +30,15 @@ struct Upload {
     last_request_us: u64,
     retries: u8,
     seq_errors: u8,
+    /// Leading wire items received and dropped (ArduPilot's item 0, replaced by home).
+    dropped: u16,
+}
+
+impl Upload {
+    /// The wire seq expected next.
+    fn next_seq(&self) -> u16 {
+        self.items.len() as u16 + self.dropped
+    }
 }
 
 /// Upload state of one vehicle, and its downloads in progress (each reads one
@@ -41,6 +50,10 @@ pub struct MissionProtocol {
     /// The last completed upload: (client, last seq, final answer), so a client that
     /// missed the MISSION_ACK and resends its last item gets the answer again.
     done: Option<(Client, u16, MavMissionResult)>,
+    /// Wire items before the stored ones of a MISSION transfer: 1 for ArduPilot (item 0 is
+    /// home, written by the vehicle: an uploaded item 0 is dropped, downloads return
+    /// home), 0 for PX4. Fence and rally transfers have none.
+    pub home_items: u16,
 }
 
 fn ack(to: &Client, result: MavMissionResult, mission_type: MavMissionType) -> MavMessage {
@@ -233,6 +246,15 @@ fn num_cmd(id: u16) -> Option<MavCmd> {
 }
 
 impl MissionProtocol {
+    /// Wire items before the stored ones for a transfer of `t` (see `home_items`).
+    fn home_slots(&self, t: MavMissionType) -> u16 {
+        if kind_is_mission(t) {
+            self.home_items
+        } else {
+            0
+        }
+    }
+
     /// MISSION_COUNT: start an upload (or refuse it).
     pub fn on_count(
         &mut self,
@@ -286,7 +308,7 @@ impl MissionProtocol {
             );
             return;
         }
-        if m.count == 0 {
+        if m.count <= self.home_slots(m.mission_type) {
             match kind {
                 None => {
                     self.downloads.before_change(v.mission());
@@ -315,6 +337,7 @@ impl MissionProtocol {
             last_request_us: now_us,
             retries: 0,
             seq_errors: 0,
+            dropped: 0,
         });
         net.send_to(&from, &request(&from, 0, m.mission_type));
     }
@@ -346,7 +369,7 @@ impl MissionProtocol {
         if w.mission_type != u.mission_type {
             return;
         }
-        let expected = u.items.len() as u16;
+        let expected = u.next_seq();
         if w.seq < expected {
             // A duplicate of an item already accepted (the client answered a re-request that
             // crossed its own reply): ignore it, as PX4 does.
@@ -376,6 +399,14 @@ impl MissionProtocol {
             }
             return;
         }
+        if kind_is_mission(u.mission_type) && w.seq < self.home_items {
+            // ArduPilot's home slot: the vehicle's own home replaces it.
+            u.dropped += 1;
+            u.retries = 0;
+            u.last_request_us = now_us;
+            net.send_to(&from, &request(&from, u.next_seq(), w.mission_type));
+            return;
+        }
         let kind = plan_kind(u.mission_type).ok().flatten();
         let item = w.to_item().and_then(|it| {
             match kind {
@@ -400,8 +431,8 @@ impl MissionProtocol {
                 u.items.push(it);
                 u.retries = 0;
                 u.last_request_us = now_us;
-                if u.items.len() < usize::from(u.count) {
-                    net.send_to(&from, &request(&from, u.items.len() as u16, w.mission_type));
+                if u.next_seq() < u.count {
+                    net.send_to(&from, &request(&from, u.next_seq(), w.mission_type));
                     return;
                 }
                 let Some(done) = self.upload.take() else {
@@ -440,7 +471,7 @@ impl MissionProtocol {
         let mission_type = u.mission_type;
         if u.retries >= MAX_RETRIES {
             let c = u.client;
-            let seq = u.items.len();
+            let seq = u.next_seq();
             self.upload = None;
             net.send_to(
                 &c,
@@ -462,7 +493,7 @@ impl MissionProtocol {
         }
         u.retries += 1;
         u.last_request_us = now_us;
-        let (c, seq) = (u.client, u.items.len() as u16);
+        let (c, seq) = (u.client, u.next_seq());
         net.send_to(&c, &request(&c, seq, mission_type));
     }
 
@@ -479,7 +510,7 @@ impl MissionProtocol {
         if mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
             self.downloads.start(from, now_us);
         }
-        let count = stored(mission_type, v).len() as u16;
+        let count = stored(mission_type, v).len() as u16 + self.home_slots(mission_type);
         net.send_to(
             &from,
             &MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
@@ -510,12 +541,18 @@ impl MissionProtocol {
         net: &mut Transport,
         v: &impl VehicleApi,
     ) {
-        let items = if mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION {
+        let offset = self.home_slots(mission_type);
+        let items = if kind_is_mission(mission_type) {
             self.downloads.items(&from, now_us, v.mission())
         } else {
             stored(mission_type, v)
         };
-        let Some(it) = items.get(usize::from(seq)) else {
+        let home = (seq < offset).then(|| home_item(v.status().home));
+        let it = match &home {
+            Some(h) => Some(h),
+            None => items.get(usize::from(seq - offset)),
+        };
+        let Some(it) = it else {
             net.send_to(
                 &from,
                 &ack(
@@ -527,8 +564,7 @@ impl MissionProtocol {
             return;
         };
         let current = u8::from(
-            mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION
-                && v.status().mission_current == seq,
+            kind_is_mission(mission_type) && v.status().mission_current + offset == seq,
         );
         let (p1, p2, p3, p4) = (
             p32(it.params[0]),
@@ -604,6 +640,24 @@ impl MissionProtocol {
             &from,
             &ack(&from, MavMissionResult::MAV_MISSION_ACCEPTED, mission_type),
         );
+    }
+}
+
+fn kind_is_mission(t: MavMissionType) -> bool {
+    t == MavMissionType::MAV_MISSION_TYPE_MISSION
+}
+
+/// ArduPilot's item 0: a NAV_WAYPOINT at home, absolute altitude (a zero item while no
+/// home is known, as ArduPilot sends before its first fix).
+fn home_item(home: Option<crate::autopilot::command::GeoPoint>) -> MissionItem {
+    MissionItem {
+        command: 16,
+        frame: MissionFrame::Global,
+        params: [Some(0.0); 4],
+        lat_deg: Some(home.map_or(0.0, |h| h.lat_deg)),
+        lon_deg: Some(home.map_or(0.0, |h| h.lon_deg)),
+        alt_m: Some(home.map_or(0.0, |h| h.alt_amsl_m)),
+        autocontinue: true,
     }
 }
 

@@ -70,15 +70,20 @@ pub fn heartbeat(s: &VehicleStatus) -> MavMessage {
         mavtype: MavType::MAV_TYPE_QUADROTOR,
         autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
         base_mode: modes::base_mode(s.mode, s.armed),
-        system_status: match s.system {
-            SystemState::Standby => MavState::MAV_STATE_STANDBY,
-            SystemState::Active => MavState::MAV_STATE_ACTIVE,
-            SystemState::Critical => MavState::MAV_STATE_CRITICAL,
-            SystemState::Emergency => MavState::MAV_STATE_EMERGENCY,
-            SystemState::FlightTermination => MavState::MAV_STATE_FLIGHT_TERMINATION,
-        },
+        system_status: mav_state(s.system),
         mavlink_version: 3,
     })
+}
+
+/// HEARTBEAT system_status for a system state (both personalities).
+pub fn mav_state(state: SystemState) -> MavState {
+    match state {
+        SystemState::Standby => MavState::MAV_STATE_STANDBY,
+        SystemState::Active => MavState::MAV_STATE_ACTIVE,
+        SystemState::Critical => MavState::MAV_STATE_CRITICAL,
+        SystemState::Emergency => MavState::MAV_STATE_EMERGENCY,
+        SystemState::FlightTermination => MavState::MAV_STATE_FLIGHT_TERMINATION,
+    }
 }
 
 /// SYS_STATUS with sensor bits, battery, load and the link's comm error count.

@@ -15,7 +15,7 @@ use super::frame::{self, Decoded};
 use super::log_transfer::LogTransfer;
 use super::mission::MissionProtocol;
 use super::param::ParamProtocol;
-use super::streams::{StreamTable, STREAMS};
+use super::streams::{Stream, StreamTable, STREAMS};
 use super::telemetry;
 use super::transport::Transport;
 use super::{LinkConfig, LinkStats};
@@ -37,6 +37,8 @@ pub struct VehicleLink {
     pub(super) warned_far_setpoint: bool,
     /// Wall-clock arrival time of the datagram being handled (retransmission window).
     pub(super) rx_at: Instant,
+    /// The ArduPilot personality's state; `None` = PX4 (see `ardupilot`).
+    pub(super) ap: Option<super::ardupilot::ArduState>,
 }
 
 impl VehicleLink {
@@ -71,6 +73,7 @@ impl VehicleLink {
             warned_setpoint: false,
             warned_far_setpoint: false,
             rx_at: Instant::now(),
+            ap: None,
         })
     }
 
@@ -113,6 +116,7 @@ impl VehicleLink {
     /// events and the telemetry due now.
     pub fn poll(&mut self, now_us: u64, vehicle: &mut impl VehicleApi) {
         self.follow_flight(now_us, vehicle);
+        self.ap_banner(None);
         // Bounded: the inbox hands out datagrams only while the inbound work budget
         // lasts (fair per sender); the rest wait for the next poll.
         while let Some(d) = self.net.next_datagram(now_us) {
@@ -126,7 +130,7 @@ impl VehicleLink {
         self.follow_flight(now_us, vehicle);
         self.log_transfer.tick(&mut self.net);
         self.mission.tick(now_us, &mut self.net);
-        self.params.tick(&mut self.net, vehicle.params());
+        self.params_tick(vehicle);
         for e in vehicle.take_events() {
             self.on_event(e, vehicle, now_us);
         }
@@ -156,7 +160,14 @@ impl VehicleLink {
             }
             for (i, (kind, _, _)) in STREAMS.iter().enumerate() {
                 if self.streams[chan].take_due(i, now_us) {
-                    if let Some(msg) = telemetry::encode_stream(*kind, s, now_us, errors) {
+                    let own = match kind {
+                        Stream::Heartbeat => self.ap_heartbeat(s),
+                        Stream::MissionCurrent => Some(self.mission_current_msg(s, None)),
+                        _ => None,
+                    };
+                    if let Some(msg) =
+                        own.or_else(|| telemetry::encode_stream(*kind, s, now_us, errors))
+                    {
                         self.net.send_chan(chan, &msg);
                     }
                 }
@@ -165,7 +176,7 @@ impl VehicleLink {
     }
 
     fn mission_current_on_change(&mut self, vehicle: &impl VehicleApi) {
-        let msg = telemetry::mission_current(vehicle.status());
+        let msg = self.mission_current_msg(vehicle.status(), None);
         if let MavMessage::MISSION_CURRENT(m) = &msg {
             let key = (m.seq, m.total, m.mission_state as u8);
             if self.last_mission_current != Some(key) {
@@ -179,18 +190,17 @@ impl VehicleLink {
         match e {
             Event::Text { severity, text } => self.net.broadcast_text(severity, &text),
             Event::MissionItemReached { seq } => self.net.broadcast(
-                &MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq }),
+                &MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA {
+                    seq: seq + self.mission.home_items,
+                }),
             ),
             Event::MissionCurrentChanged { seq } => {
-                let mut msg = telemetry::mission_current(vehicle.status());
-                if let MavMessage::MISSION_CURRENT(m) = &mut msg {
-                    m.seq = seq;
-                }
+                let msg = self.mission_current_msg(vehicle.status(), Some(seq));
                 self.net.broadcast(&msg);
             }
             Event::MissionStateChanged(_) | Event::MissionReplaced { .. } => {
-                self.net
-                    .broadcast(&telemetry::mission_current(vehicle.status()));
+                let msg = self.mission_current_msg(vehicle.status(), None);
+                self.net.broadcast(&msg);
             }
             Event::LandedChanged(_) => self
                 .net
