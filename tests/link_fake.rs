@@ -85,6 +85,10 @@ pub fn status() -> VehicleStatus {
         mission_count: 0,
         mission_state: MissionState::NoMission,
         load: 0.1,
+        health: quadsitl::autopilot::sensor_checks::SensorHealth {
+            gps: true,
+            ..Default::default()
+        },
     }
 }
 

@@ -64,6 +64,9 @@ pub enum Command {
     Hold,
     /// Make mission item `seq` the current one.
     SetMissionCurrent(u16),
+    /// MAV_CMD_INJECT_FAILURE: fail (or restore) a simulated part; served only with
+    /// `SYS_FAILURE_EN` = 1, and handed to the simulation through the world-request outbox.
+    InjectFailure(crate::world::failures::FailureRequest),
 }
 
 /// The answer to one [`Command`] (maps onto MAV_RESULT).

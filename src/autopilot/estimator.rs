@@ -11,6 +11,7 @@
 //!
 //! Until the first 3D fix the position is dead-reckoned from the start point.
 
+use crate::autopilot::sensor_checks::{GpsVerdict, SensorChecks, SensorHealth};
 use crate::autopilot::StateEstimate;
 use crate::world::sensors::{mag_reference_ned, SensorSample};
 use crate::{Quat, Vec3, GRAVITY_M_S2};
@@ -45,6 +46,8 @@ pub struct Estimator {
     last_mag_us: Option<u64>,
     /// (dt [s], coefficient) of the acceleration low-pass, recomputed when dt changes.
     accel_lpf: (f64, f64),
+    /// Sensor timeouts, stuck and innovation checks (what is fused, what is healthy).
+    checks: SensorChecks,
 }
 
 impl Default for Estimator {
@@ -64,7 +67,13 @@ impl Estimator {
             baro_zero_z_m: None,
             last_mag_us: None,
             accel_lpf: (0.0, 0.0),
+            checks: SensorChecks::default(),
         }
+    }
+
+    /// Each sensor's health as the checks judge it now.
+    pub fn health(&self) -> SensorHealth {
+        self.checks.health(self.est.time_us)
     }
 
     /// The latest estimate.
@@ -89,6 +98,8 @@ impl Estimator {
             Some(last) => s.time_us.saturating_sub(last) as f64 * 1e-6,
         };
         self.last_us = Some(s.time_us);
+        self.checks
+            .imu(s.time_us, &s.gyro_frd_rad_s, &s.accel_frd_m_s2);
         let e = &mut self.est;
         // Attitude propagation: body rate integrated on the right.
         let w = s.gyro_frd_rad_s;
@@ -127,8 +138,15 @@ impl Estimator {
                 Vec3::new(self.mag_ref_ned.x, self.mag_ref_ned.y, 0.0),
             );
             let (nm, nr) = (mh.norm(), rh.norm());
-            if nm > 0.1 && nr > 0.1 {
-                let err = mh.cross(&rh).z / (nm * nr);
+            let err = if nm > 0.1 && nr > 0.1 {
+                mh.cross(&rh).z / (nm * nr)
+            } else {
+                0.0
+            };
+            let fuse = self
+                .checks
+                .mag(s.time_us, &s.mag_frd, &m_ned, &self.mag_ref_ned, err);
+            if fuse && nm > 0.1 && nr > 0.1 {
                 let dt_mag = s
                     .time_us
                     .saturating_sub(self.last_mag_us.unwrap_or(s.time_us))
@@ -147,37 +165,50 @@ impl Estimator {
                     .chain(g.vel_ned_m_s.iter())
                     .all(|v| v.is_finite())
         }) {
-            if !self.fixed {
-                self.fixed = true;
-                e.pos_ned_m = g.pos_ned_m;
-                e.vel_ned_m_s = g.vel_ned_m_s;
-                self.baro_zero_z_m = Some(g.pos_ned_m.z + s.baro_alt_m);
-            } else {
-                let dv = g.vel_ned_m_s - e.vel_ned_m_s;
-                let dp = g.pos_ned_m - e.pos_ned_m;
-                // Tilt: δθ ≈ (f × Δv) / (|f|²·T) with T the time since the last fix.
-                let f2 = f_ned.norm_squared();
-                if f2 > 1.0 {
-                    let t_fix = 0.1;
-                    let mut corr = f_ned.cross(&dv) / (f2 * t_fix) * K_TILT;
-                    corr.z = 0.0; // heading is the magnetometer's job
-                    let c = corr.norm();
-                    if c > 0.05 {
-                        corr *= 0.05 / c;
+            let dv = g.vel_ned_m_s - e.vel_ned_m_s;
+            let dp = g.pos_ned_m - e.pos_ned_m;
+            match self
+                .checks
+                .gps(s.time_us, &g.pos_ned_m, &g.vel_ned_m_s, &dp, &dv)
+            {
+                GpsVerdict::Reset => {
+                    // First fix, or the position was lost and is back: start from it.
+                    e.pos_ned_m = g.pos_ned_m;
+                    e.vel_ned_m_s = g.vel_ned_m_s;
+                    if !self.fixed {
+                        self.fixed = true;
+                        self.baro_zero_z_m = Some(g.pos_ned_m.z + s.baro_alt_m);
                     }
-                    e.att = Quat::from_scaled_axis(corr) * e.att;
                 }
-                e.vel_ned_m_s += dv * K_GPS_VEL + dp * (K_GPS_POS_TO_VEL * 0.1);
-                e.pos_ned_m += dp * K_GPS_POS;
+                GpsVerdict::Fuse => {
+                    // Tilt: δθ ≈ (f × Δv) / (|f|²·T) with T the time since the last fix.
+                    let f2 = f_ned.norm_squared();
+                    if f2 > 1.0 {
+                        let t_fix = 0.1;
+                        let mut corr = f_ned.cross(&dv) / (f2 * t_fix) * K_TILT;
+                        corr.z = 0.0; // heading is the magnetometer's job
+                        let c = corr.norm();
+                        if c > 0.05 {
+                            corr *= 0.05 / c;
+                        }
+                        e.att = Quat::from_scaled_axis(corr) * e.att;
+                    }
+                    e.vel_ned_m_s += dv * K_GPS_VEL + dp * (K_GPS_POS_TO_VEL * 0.1);
+                    e.pos_ned_m += dp * K_GPS_POS;
+                }
+                GpsVerdict::Reject => {}
             }
-            e.gps_fix = true;
         }
+        // Global position valid while fixes keep being accepted; dead reckoning otherwise.
+        e.gps_fix = self.checks.gps_valid(s.time_us);
         if let Some(z0) = self
             .baro_zero_z_m
             .filter(|_| s.baro_fresh && s.baro_alt_m.is_finite())
         {
             let dz = z0 - s.baro_alt_m - e.pos_ned_m.z;
-            e.pos_ned_m.z += dz * K_BARO;
+            if self.checks.baro(s.time_us, s.baro_alt_m, Some(dz), e.gps_fix) {
+                e.pos_ned_m.z += dz * K_BARO;
+            }
         }
         e.att = Quat::new_normalize(e.att.into_inner());
         e.time_us = s.time_us;

@@ -16,6 +16,8 @@ pub mod failsafe;
 pub mod mission;
 pub mod navigator;
 pub mod params;
+pub mod request;
+pub mod sensor_checks;
 pub mod status;
 pub mod vehicle;
 

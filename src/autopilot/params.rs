@@ -75,6 +75,8 @@ pub fn all() -> Vec<&'static ParamDef> {
         crate::autopilot::commander::PARAMS,
         crate::autopilot::control::PARAMS,
         crate::autopilot::navigator::PARAMS,
+        crate::autopilot::failsafe::position::PARAMS,
+        crate::autopilot::failsafe::failure_detector::PARAMS,
     ];
     tables.iter().flat_map(|t| t.iter()).collect()
 }

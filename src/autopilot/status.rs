@@ -112,6 +112,8 @@ pub struct VehicleStatus {
     pub mission_state: MissionState,
     /// CPU load of this vehicle's share of the simulation, 0..1.
     pub load: f64,
+    /// Each sensor's health as the estimator's checks judge it (SYS_STATUS health bits).
+    pub health: crate::autopilot::sensor_checks::SensorHealth,
 }
 
 /// Something that happened, for the link to report once (STATUSTEXT, MISSION_ITEM_REACHED,

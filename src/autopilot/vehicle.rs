@@ -84,6 +84,10 @@ pub struct Autopilot {
     battery_level: commander::BatteryLevel,
     /// The commander's parameters (re-read when the store changes).
     cp: CommanderParams,
+    /// Requests to the simulated world (failure injection), drained by the simulation.
+    pub(crate) world_requests: Vec<crate::autopilot::request::WorldRequest>,
+    /// Failure monitors' state (position loss, attitude failure, impact).
+    pub(crate) monitors: crate::autopilot::failsafe::Monitors,
 }
 
 impl Autopilot {
@@ -125,6 +129,7 @@ impl Autopilot {
             mission_count: 0,
             mission_state: MissionState::NoMission,
             load: 0.0,
+            health: Default::default(),
         };
         Self {
             params_generation: params.generation(),
@@ -158,6 +163,8 @@ impl Autopilot {
             next_nav_us: 0,
             battery_level: commander::BatteryLevel::Ok,
             cp,
+            world_requests: Vec::new(),
+            monitors: Default::default(),
         }
     }
 
@@ -183,6 +190,7 @@ impl Autopilot {
             self.set_home(self.frame.to_geo(&self.estimator.estimate().pos_ned_m));
         }
         self.battery_failsafe();
+        self.failure_monitors();
         self.last_task = self.choose_task();
         self.update_landed();
         let out = self
@@ -231,6 +239,7 @@ impl Autopilot {
         s.motor_cmd = self.motor_cmd;
         s.battery = self.battery;
         s.load = load;
+        s.health = self.estimator.health();
         self.sync_status();
     }
 
@@ -295,6 +304,16 @@ impl Autopilot {
     /// Flight termination latched?
     pub fn terminated(&self) -> bool {
         self.terminated
+    }
+
+    /// [µs] simulated time of the current tick.
+    pub(crate) fn now(&self) -> u64 {
+        self.now_us
+    }
+
+    /// A parameter's value.
+    pub(crate) fn param(&self, name: &str) -> f64 {
+        self.params.get(name)
     }
 
     pub(crate) fn set_terminated(&mut self) {
@@ -406,6 +425,7 @@ impl Autopilot {
         if let Some(nav) = nav {
             self.nav_set_mode(nav);
         }
+        self.monitors.descend = false;
         if mode != self.mode {
             tracing::debug!(target: "autopilot", "mode {:?} -> {:?}", self.mode, mode);
         }
@@ -420,7 +440,8 @@ impl Autopilot {
         self.text(severity::INFO, "Armed".into());
     }
 
-    fn disarm(&mut self, why: &str) {
+    pub(crate) fn disarm(&mut self, why: &str) {
+        self.monitors.descend = false;
         if self.armed {
             self.armed = false;
             self.text(severity::INFO, format!("Disarmed ({why})"));
@@ -452,6 +473,9 @@ impl Autopilot {
                 self.disarm("not taken off in time");
                 return FlightTask::Idle;
             }
+        }
+        if let Some(task) = self.descend_task() {
+            return task;
         }
         match self.mode {
             FlightMode::Offboard => {
@@ -694,6 +718,7 @@ impl VehicleApi for Autopilot {
                 self.set_home(home);
                 CommandResult::Accepted
             }
+            Command::InjectFailure(r) => self.inject_failure(r),
             Command::SetMissionCurrent(seq) => {
                 if usize::from(seq) < self.mission.len() && self.navigator.set_current(seq) {
                     CommandResult::Accepted

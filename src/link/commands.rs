@@ -60,8 +60,6 @@ pub enum Action {
     AutopilotVersion,
     /// Send HOME_POSITION.
     HomePosition,
-    /// MAV_CMD_INJECT_FAILURE (refused unless SYS_FAILURE_EN = 1).
-    InjectFailure,
 }
 
 /// A refusal decided by the link itself: result and optional STATUSTEXT.
@@ -280,7 +278,7 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
         }
         REQUEST_AUTOPILOT_CAPABILITIES => return Ok(Action::AutopilotVersion),
         GET_HOME_POSITION => return Ok(Action::HomePosition),
-        INJECT_FAILURE => return Ok(Action::InjectFailure),
+        INJECT_FAILURE => Command::InjectFailure(super::failure::request(&c.p)?),
         _ => return Err((MavResult::MAV_RESULT_UNSUPPORTED, None)),
     };
     Ok(Action::Vehicle(cmd))

@@ -54,6 +54,9 @@ impl VehicleLink {
             self.stats.other_target += 1;
             return;
         }
+        if !self.radio.passes(&msg) {
+            return;
+        }
         let from = Client {
             chan,
             addr,

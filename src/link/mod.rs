@@ -26,11 +26,13 @@
 
 mod commands;
 mod dispatch;
+mod failure;
 mod frame;
 mod mission;
 mod modes;
 mod param;
 pub mod probe;
+mod radio;
 mod serve_command;
 mod setpoint;
 mod streams;
@@ -154,6 +156,10 @@ pub(crate) fn test_status() -> crate::autopilot::status::VehicleStatus {
         mission_count: 0,
         mission_state: MissionState::NoMission,
         load: 0.1,
+        health: crate::autopilot::sensor_checks::SensorHealth {
+            gps: true,
+            ..Default::default()
+        },
     }
 }
 

@@ -79,26 +79,6 @@ impl VehicleLink {
                     });
                     (MavResult::MAV_RESULT_ACCEPTED, None, Some(msg))
                 }
-                Ok(Action::InjectFailure) => {
-                    let enabled = v
-                        .params()
-                        .index_of("SYS_FAILURE_EN")
-                        .and_then(|i| v.params().at(i))
-                        .is_some_and(|(_, x)| x != 0.0);
-                    if enabled {
-                        (
-                            MavResult::MAV_RESULT_UNSUPPORTED,
-                            Some("failure injection not implemented".into()),
-                            None,
-                        )
-                    } else {
-                        (
-                            MavResult::MAV_RESULT_DENIED,
-                            Some("failure injection disabled (SYS_FAILURE_EN = 0)".into()),
-                            None,
-                        )
-                    }
-                }
             };
         self.acks
             .store(from.sysid, from.compid, c, result, self.rx_at);

@@ -78,8 +78,14 @@ pub fn heartbeat(s: &VehicleStatus) -> MavMessage {
 
 /// SYS_STATUS with sensor bits, battery, load and the link's comm error count.
 pub fn sys_status(s: &VehicleStatus, errors_comm: u16) -> MavMessage {
-    let mut health = 0x1 | 0x2 | 0x4 | 0x8 | 0x400 | 0x800 | 0x1000 | 0x2000 | 0x8000 | 0x0200_0000;
-    if s.gps_fix {
+    let mut health = 0x400 | 0x800 | 0x1000 | 0x2000 | 0x8000 | 0x0200_0000;
+    let h = &s.health;
+    for (ok, bit) in [(h.gyro, 0x1), (h.accel, 0x2), (h.mag, 0x4), (h.baro, 0x8)] {
+        if ok {
+            health |= bit;
+        }
+    }
+    if s.gps_fix && h.gps {
         health |= 0x20 | 0x4000;
     }
     if s.armable || s.armed {

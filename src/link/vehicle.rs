@@ -34,6 +34,8 @@ pub struct VehicleLink {
     pub(super) warned_setpoint: bool,
     /// Wall-clock arrival time of the datagram being handled (retransmission window).
     pub(super) rx_at: Instant,
+    /// Injected radio failures (RC receiver, telemetry radio).
+    pub(super) radio: super::radio::Radio,
 }
 
 impl VehicleLink {
@@ -67,6 +69,7 @@ impl VehicleLink {
             last_expire_us: 0,
             warned_setpoint: false,
             rx_at: Instant::now(),
+            radio: Default::default(),
         })
     }
 
@@ -90,6 +93,15 @@ impl VehicleLink {
         self.net.has_pending()
     }
 
+    /// Break or mend the radios (failure injection by the simulation): `rc_off` stops
+    /// pilot input (MANUAL_CONTROL, RC override), `mavlink_off` the whole telemetry link.
+    pub fn set_radio_failures(&mut self, rc_off: bool, mavlink_off: bool) {
+        self.radio = super::radio::Radio {
+            rc_off,
+            mavlink_off,
+        };
+    }
+
     /// Counters.
     pub fn stats(&self) -> LinkStats {
         LinkStats {
@@ -108,6 +120,11 @@ impl VehicleLink {
             for_each(&d.bytes, |dec| {
                 self.on_frame(dec, d.chan, d.from, d.at, now_us, vehicle)
             });
+        }
+        if self.radio.mavlink_off {
+            // The telemetry radio is down: nothing leaves (events are lost, as on air).
+            vehicle.take_events();
+            return;
         }
         self.mission.tick(now_us, &mut self.net);
         self.params.tick(&mut self.net, vehicle.params());

@@ -5,7 +5,9 @@
 use crate::autopilot::command::GeoPoint;
 use crate::autopilot::status::BatteryReport;
 use crate::autopilot::vehicle::Autopilot;
+use crate::autopilot::request::WorldRequest;
 use crate::link::VehicleLink;
+use crate::world::failures::{FailureUnit, WorldFailures};
 use crate::world::sensors::{SensorConfig, Sensors};
 use crate::world::{Airframe, GroundContact, Plant, PlantConfig};
 use crate::Vec3;
@@ -28,6 +30,11 @@ pub struct SimVehicle {
     /// Share (0..1) of its simulation thread's wall time spent stepping, set by the runner
     /// every 0.25 s of wall time; reported as SYS_STATUS load.
     pub load: f64,
+    /// Injected failures of the motors, power monitor and radios (sensor failures live
+    /// in `sensors`).
+    pub failures: WorldFailures,
+    /// A motor or the power monitor is failed (the one branch of the healthy step).
+    power_faults: bool,
 }
 
 impl SimVehicle {
@@ -43,6 +50,8 @@ impl SimVehicle {
             next_status_us: 0,
             accel_frd_m_s2: Vec3::zeros(),
             load: 0.0,
+            failures: WorldFailures::default(),
+            power_faults: false,
         }
     }
 
@@ -62,20 +71,55 @@ impl SimVehicle {
                 link.poll(now_us, &mut self.autopilot);
             }
         }
+        if self.autopilot.has_world_requests() {
+            self.apply_world_requests();
+        }
         let sample = self.sensors.sample(&self.plant, now_us);
         self.accel_frd_m_s2 = sample.accel_frd_m_s2;
         let b = self.plant.battery();
-        let battery = BatteryReport {
+        let mut battery = BatteryReport {
             voltage_v: b.voltage_v,
             current_a: b.current_a,
             consumed_mah: b.consumed_mah,
             remaining: b.remaining,
             cells: b.cells,
         };
-        let cmd = self.autopilot.update(&sample, battery, now_us, dt_s);
+        if self.power_faults && self.failures.battery_off {
+            // The power monitor has failed: it reports no battery at all.
+            battery = BatteryReport {
+                voltage_v: 0.0,
+                current_a: 0.0,
+                consumed_mah: 0.0,
+                remaining: 0.0,
+                cells: 0,
+            };
+        }
+        let mut cmd = self.autopilot.update(&sample, battery, now_us, dt_s);
+        if self.power_faults {
+            cmd = self.failures.esc_commands(&cmd);
+        }
         self.plant.step(&cmd, dt_s);
         if let GroundContact::Crashed { impact_m_s } = self.plant.contact() {
             self.autopilot.notify_crash(impact_m_s);
+        }
+    }
+
+    /// Carry out what the autopilot asked of the world (failure injection): break or
+    /// mend the part.
+    fn apply_world_requests(&mut self) {
+        for WorldRequest::Failure(r) in self.autopilot.take_world_requests() {
+            match r.unit {
+                FailureUnit::Gyro
+                | FailureUnit::Accel
+                | FailureUnit::Mag
+                | FailureUnit::Baro
+                | FailureUnit::Gps => self.sensors.inject(r.unit, r.kind),
+                _ => self.failures.set(&r),
+            }
+        }
+        self.power_faults = self.failures.any_motor() || self.failures.battery_off;
+        if let Some(link) = self.link.as_mut() {
+            link.set_radio_failures(self.failures.rc_off, self.failures.mavlink_off);
         }
     }
 

@@ -11,6 +11,7 @@ mod airframe_file;
 mod airframe_json;
 pub mod battery;
 pub mod environment;
+pub mod failures;
 pub mod ground;
 pub mod motor;
 pub mod noise;

@@ -5,6 +5,7 @@
 //! The noise levels are deliberately small (an RTK-grade GPS, a good IMU) so that the
 //! controller's measured quality is the controller's, not the sensors'.
 
+use super::failures::{FailureType, FailureUnit, SensorFaults};
 use super::noise::Gaussian;
 use super::plant::Plant;
 use crate::{Quat, Vec3};
@@ -129,6 +130,9 @@ pub struct Sensors {
     baro_alt_m: f64,
     mag_frd: Vec3,
     mag_ned: Vec3,
+    seed: u64,
+    /// Injected failures; `None` while every sensor works (one branch per step).
+    faults: Option<Box<SensorFaults>>,
 }
 
 impl Sensors {
@@ -144,7 +148,27 @@ impl Sensors {
             baro_alt_m: 0.0,
             mag_frd: Vec3::x(),
             mag_ned: mag_reference_ned(),
+            seed,
+            faults: None,
         }
+    }
+
+    /// Fail (or, with [`FailureType::Ok`], restore) the sensor `unit`; other units are
+    /// ignored. Once every sensor works again the fault state is dropped.
+    pub fn inject(&mut self, unit: FailureUnit, kind: FailureType) {
+        let seed = self.seed;
+        let f = self
+            .faults
+            .get_or_insert_with(|| Box::new(SensorFaults::new(seed)));
+        f.set(unit, kind);
+        if !f.any() {
+            self.faults = None;
+        }
+    }
+
+    /// True while a sensor failure is in effect.
+    pub fn has_faults(&self) -> bool {
+        self.faults.is_some()
     }
 
     #[inline(always)]
@@ -209,7 +233,7 @@ impl Sensors {
         }
         let mag_frd = self.mag_frd;
         let mag_fresh = baro_fresh;
-        SensorSample {
+        let mut out = SensorSample {
             time_us,
             gyro_frd_rad_s,
             accel_frd_m_s2,
@@ -218,7 +242,11 @@ impl Sensors {
             baro_fresh,
             mag_frd,
             mag_fresh,
+        };
+        if let Some(f) = self.faults.as_deref_mut() {
+            f.apply(&mut out);
         }
+        out
     }
 }
 

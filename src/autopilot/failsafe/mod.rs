@@ -9,7 +9,10 @@
 //! simulated world's state.
 
 pub mod battery;
+pub mod failure_detector;
+pub mod position;
 
+use crate::autopilot::control::{FlightTask, StickMode};
 use crate::autopilot::navigator::NavMode;
 use crate::autopilot::status::{FlightMode, LandedState};
 use crate::autopilot::vehicle::{severity, Autopilot};
@@ -27,6 +30,27 @@ pub enum FailsafeAction {
     Land,
     /// Flight termination: motors off at once, latched until reboot (PX4's "Terminate").
     Terminate,
+    /// Descend level at about the landing speed without position control (PX4's
+    /// "Descend", for a lost position); HEARTBEAT shows AUTO.LAND as PX4's does.
+    Descend,
+    /// Disarm at once, even in the air (PX4's "Disarm", e.g. lockdown after take-off).
+    Disarm,
+}
+
+/// [µs] period of the failure monitors (position loss, attitude failure): 50 Hz.
+const MONITOR_PERIOD_US: u64 = 20_000;
+/// Throttle stick of the descent in ALTCTL terms: 0.25 → about 0.67 m/s down with
+/// PX4's default MPC_Z_VEL_MAX_DN (close to MPC_LAND_SPEED).
+const DESCEND_THROTTLE: f64 = 0.25;
+
+/// State of the failure monitors.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Monitors {
+    next_us: u64,
+    pub(crate) position: position::PositionMonitor,
+    pub(crate) attitude: failure_detector::AttitudeMonitor,
+    /// Descending without position (until touchdown, a mode change or disarm).
+    pub(crate) descend: bool,
 }
 
 impl Autopilot {
@@ -41,13 +65,14 @@ impl Autopilot {
             FailsafeAction::Return if self.home().is_none() => FailsafeAction::Land,
             a => a,
         };
-        let landing = self.mode() == FlightMode::Land;
+        let landing = self.mode() == FlightMode::Land && !self.monitors.descend;
         let act = flying
             && match action {
                 FailsafeAction::Warn => false,
                 FailsafeAction::Hold | FailsafeAction::Return => !landing,
                 FailsafeAction::Land => !landing,
-                FailsafeAction::Terminate => true,
+                FailsafeAction::Terminate | FailsafeAction::Disarm => true,
+                FailsafeAction::Descend => !self.monitors.descend,
             };
         let text = match (act, action) {
             (false, _) | (_, FailsafeAction::Warn) => reason.to_string(),
@@ -55,6 +80,8 @@ impl Autopilot {
             (true, FailsafeAction::Return) => format!("{reason}: returning to launch"),
             (true, FailsafeAction::Land) => format!("{reason}: landing"),
             (true, FailsafeAction::Terminate) => format!("{reason}: flight termination"),
+            (true, FailsafeAction::Descend) => format!("{reason}: descending"),
+            (true, FailsafeAction::Disarm) => format!("{reason}: disarming"),
         };
         self.text(sev, text);
         if !act {
@@ -66,7 +93,34 @@ impl Autopilot {
             FailsafeAction::Return => self.force_mode(FlightMode::ReturnToLaunch),
             FailsafeAction::Land => self.force_mode(FlightMode::Land),
             FailsafeAction::Terminate => self.terminate(),
+            FailsafeAction::Disarm => self.disarm("failsafe"),
+            FailsafeAction::Descend => {
+                self.force_mode(FlightMode::Land);
+                self.monitors.descend = true;
+            }
         }
+    }
+
+    /// Run the failure monitors when due (50 Hz; one comparison per step otherwise).
+    #[inline]
+    pub(crate) fn failure_monitors(&mut self) {
+        if self.now() < self.monitors.next_us {
+            return;
+        }
+        self.monitors.next_us = self.now() + MONITOR_PERIOD_US;
+        self.position_failsafe();
+        self.failure_detector();
+    }
+
+    /// The descent task while descending without position, else `None`.
+    pub(crate) fn descend_task(&self) -> Option<FlightTask> {
+        self.monitors.descend.then_some(FlightTask::Manual {
+            roll: 0.0,
+            pitch: 0.0,
+            yaw: 0.0,
+            throttle: DESCEND_THROTTLE,
+            mode: StickMode::Altitude,
+        })
     }
 
     /// Enter a failsafe mode without the commander's request checks.
