@@ -12,6 +12,7 @@ use mavlink::{MAVLinkV2MessageRaw, MavHeader, MessageData};
 use quadsitl::autopilot::command::{Command, GeoPoint, ManualInput, Setpoint};
 use quadsitl::autopilot::status::{Event, FlightMode};
 use quadsitl::Vec3;
+use quadsitl::world::failures::{FailureRequest, FailureType, FailureUnit};
 
 /// Send one command, check exactly one ACK (component 1, echoing the command, targeting
 /// the sender) and return its result, the STATUSTEXTs and everything received.
@@ -380,10 +381,25 @@ fn home_position_failure_injection_and_unknown_commands() {
         long(&mut h, MavCmd::MAV_CMD_GET_HOME_POSITION, [N; 7]).0,
         MAV_RESULT_TEMPORARILY_REJECTED
     );
+    // INJECT_FAILURE: the link translates (SYS_FAILURE_EN is the autopilot's to check)…
+    long(
+        &mut h,
+        MavCmd::MAV_CMD_INJECT_FAILURE,
+        [101.0, 1.0, 2.0, N, N, N, N],
+    );
+    assert_eq!(
+        h.veh.commands.last(),
+        Some(&Command::InjectFailure(FailureRequest {
+            unit: FailureUnit::Motor,
+            kind: FailureType::Off,
+            instance: 2
+        }))
+    );
+    // …and refuses what is not a failure unit / type, with a reason.
     let (r, t) = long(
         &mut h,
         MavCmd::MAV_CMD_INJECT_FAILURE,
-        [4.0, 1.0, 0.0, N, N, N, N],
+        [4.0, 42.0, 0.0, N, N, N, N],
     );
     assert_eq!(r, MAV_RESULT_DENIED);
     assert_eq!(t.len(), 1);
