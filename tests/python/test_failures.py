@@ -1,0 +1,137 @@
+"""Failure injection (MAV_CMD_INJECT_FAILURE) from real clients: MAVSDK's Failure plugin
+breaks the GPS in a mission (health false, position-loss failsafe, landed; restore →
+health true), pymavlink breaks a motor in hover (crash, disarm), two motors (attitude
+failure detector), and is refused while SYS_FAILURE_EN is 0 or for a combination that
+means nothing."""
+
+import asyncio
+
+import pytest
+from mavsdk.asyncio.plugins.failure import FailureAsync, FailureError, FailureType, FailureUnit
+from mavsdk.asyncio.plugins.mission import MissionItem, MissionPlan
+from mavsdk.asyncio.plugins.telemetry import FlightMode
+
+import harness
+from harness import NAN, mavlink
+from mavsdk_client import Drone, run
+
+INJECT = mavlink.MAV_CMD_INJECT_FAILURE
+MOTOR, GPS = 101, 4
+OFF, GARBAGE = 1, 3
+
+
+def enable_failures(c):
+    echo = c.param_set("SYS_FAILURE_EN", harness.bytewise_int_to_float(1), mavlink.MAV_PARAM_TYPE_INT32)
+    assert harness.bytewise_float_to_int(echo.param_value) == 1
+
+
+def hover(c, alt_m):
+    echo = c.param_set("MIS_TAKEOFF_ALT", alt_m)
+    assert echo.param_value == pytest.approx(alt_m, abs=1e-4)
+    c.arm()
+    ack = c.command_long(mavlink.MAV_CMD_NAV_TAKEOFF, NAN, NAN, NAN, NAN, NAN, NAN, NAN)
+    assert ack.result == mavlink.MAV_RESULT_ACCEPTED, ack
+    c.wait_rel_alt(alt_m, 0.5, sim_s=60)
+    c.wait_mode("LOITER", sim_s=30)
+
+
+def mission_items(home, n=4):
+    items = []
+    for k in range(n):
+        lat, lon = harness.offset_deg(home.latitude_deg, home.longitude_deg, 30.0 * (k + 1), 0.0)
+        items.append(MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=15.0,
+                                 speed_m_s=8.0, is_fly_through=True, acceptance_radius_m=2.0))
+    return items
+
+
+@pytest.mark.timeout(150)
+def test_mavsdk_gps_off_in_mission_failsafe_lands_and_restore_brings_health_back(quadsitl):
+    async def scenario():
+        async with Drone(quadsitl, speedup=25) as d:
+            await d.wait_health()
+            # MAVSDK's Failure plugin reads SYS_FAILURE_EN when it starts (and refuses by
+            # itself while it is 0), so enable first.
+            await d.param.set_param_int("SYS_FAILURE_EN", 1)
+            failure = FailureAsync(d.system)
+            # A type that means nothing for the unit: UNSUPPORTED → FailureError.
+            with pytest.raises(FailureError):
+                await failure.inject(FailureUnit.SYSTEM_MOTOR, FailureType.GARBAGE, 1)
+            home = await d.home()
+            await d.mission.upload_mission(MissionPlan(mission_items(home)))
+            await d.action.arm()
+            await d.mission.start_mission()
+            await d.first(d.telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.MISSION, 5, "MISSION")
+            await d.first(d.telemetry.subscribe_position(), lambda p: p.relative_altitude_m > 12.0, 60,
+                          "climbing in the mission")
+            texts = []
+
+            async def watch():
+                async for t in d.telemetry.subscribe_status_text():
+                    texts.append(t.text)
+
+            watcher = asyncio.ensure_future(watch())
+            await failure.inject(FailureUnit.SENSOR_GPS, FailureType.OFF, 0)
+            await d.first(d.telemetry.subscribe_health(), lambda h: not h.is_global_position_ok, 5,
+                          "global position not ok")
+            await d.first(d.telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.LAND, 5,
+                          "failsafe descent (LAND)")
+            await d.first(d.telemetry.subscribe_armed(), lambda a: not a, 60, "landed and disarmed")
+            assert any("no global position: descending" in t for t in texts), texts
+            assert any("GPS lost" in t for t in texts), texts
+            await failure.inject(FailureUnit.SENSOR_GPS, FailureType.OK, 0)
+            await d.first(d.telemetry.subscribe_health(), lambda h: h.is_global_position_ok, 5,
+                          "global position ok again")
+            await asyncio.sleep(0.2)
+            watcher.cancel()
+            assert any("GPS regained" in t for t in texts), texts
+
+    run(scenario(), 140)
+
+
+@pytest.mark.timeout(90)
+def test_pymavlink_motor_off_in_hover_crashes_and_disarms(mav):
+    c = mav(speedup=25)
+    c.wait_ready()
+    enable_failures(c)
+    hover(c, 15.0)
+    n = len(c.statustexts)
+    ack = c.command_long(INJECT, MOTOR, OFF, 1)
+    assert ack.result == mavlink.MAV_RESULT_ACCEPTED, ack
+    c.wait_statustext(n, c.wall(10), cond=lambda t: t.startswith("Crash"), what="crash")
+    c.wait_armed(False, sim_s=5)
+
+
+@pytest.mark.timeout(90)
+def test_pymavlink_two_motors_off_attitude_failure_then_crash(mav):
+    c = mav(speedup=25)
+    c.wait_ready()
+    enable_failures(c)
+    hover(c, 15.0)
+    n = len(c.statustexts)
+    for instance in (1, 3):  # both front motors (PX4 quad-x numbering)
+        assert c.command_long(INJECT, MOTOR, OFF, instance).result == mavlink.MAV_RESULT_ACCEPTED
+    c.wait_statustext(n, c.wall(5), cond=lambda t: "Failure detector: attitude failure" in t,
+                      what="attitude failure")
+    c.wait_statustext(n, c.wall(10), cond=lambda t: t.startswith("Crash"), what="crash")
+    c.wait_armed(False, sim_s=5)
+
+
+@pytest.mark.timeout(60)
+def test_pymavlink_refusals_with_reasons(mav):
+    c = mav(speedup=20)
+    c.wait_ready()
+    n = len(c.statustexts)
+    ack = c.command_long(INJECT, GPS, OFF, 0)
+    assert ack.result == mavlink.MAV_RESULT_DENIED, ack
+    c.wait_statustext(n, 5, cond=lambda t: "SYS_FAILURE_EN" in t, what="disabled reason")
+    enable_failures(c)
+    n = len(c.statustexts)
+    ack = c.command_long(INJECT, MOTOR, GARBAGE, 1)
+    assert ack.result == mavlink.MAV_RESULT_UNSUPPORTED, ack
+    c.wait_statustext(n, 5, cond=lambda t: "not supported" in t, what="unsupported reason")
+    assert c.command_long(INJECT, 50, OFF, 0).result == mavlink.MAV_RESULT_DENIED
+    assert c.command_long(INJECT, MOTOR, OFF, 9).result == mavlink.MAV_RESULT_DENIED
+    assert c.command_long(INJECT, GPS, NAN, 0).result == mavlink.MAV_RESULT_DENIED
+    # Nothing was broken by the refusals: GPS still healthy.
+    gps = mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    c.recv("SYS_STATUS", c.wall(3), cond=lambda m: m.onboard_control_sensors_health & gps)
