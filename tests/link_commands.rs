@@ -11,8 +11,8 @@ use mavlink::dialects::common::*;
 use mavlink::{MAVLinkV2MessageRaw, MavHeader, MessageData};
 use quadsitl::autopilot::command::{Command, GeoPoint, ManualInput, Setpoint};
 use quadsitl::autopilot::status::{Event, FlightMode};
-use quadsitl::Vec3;
 use quadsitl::world::failures::{FailureRequest, FailureType, FailureUnit};
+use quadsitl::Vec3;
 
 /// Send one command, check exactly one ACK (component 1, echoing the command, targeting
 /// the sender) and return its result, the STATUSTEXTs and everything received.

@@ -124,7 +124,8 @@ impl Bench {
         self.rx.iter().rev().find_map(|r| match &r.msg {
             MavMessage::HEARTBEAT(h) => Some((
                 h.custom_mode,
-                h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+                h.base_mode
+                    .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
             )),
             _ => None,
         })
@@ -178,7 +179,9 @@ fn gps_off_in_hover_descends_lands_and_recovers_on_restore() {
     assert_eq!(b.health().unwrap() & 0x20, 0x20);
     let t0 = b.now_us;
     assert_eq!(b.inject(4.0, 1.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
-    b.run_until(3.0, "GPS health bit false", |b| b.health().unwrap() & 0x20 == 0);
+    b.run_until(3.0, "GPS health bit false", |b| {
+        b.health().unwrap() & 0x20 == 0
+    });
     b.run_until(5.0, "position-loss failsafe", |b| {
         b.has_text("no global position: descending")
     });
@@ -193,11 +196,17 @@ fn gps_off_in_hover_descends_lands_and_recovers_on_restore() {
         b.heartbeat().is_some_and(|(_, armed)| !armed)
     });
     let crashed = b.has_text("Crash");
-    assert!(!crashed, "a controlled descent, not a crash: {:?}", b.texts());
+    assert!(
+        !crashed,
+        "a controlled descent, not a crash: {:?}",
+        b.texts()
+    );
     let drift = b.v.plant.body().pos_ned_m.xy().norm();
     assert!(drift < 5.0, "descended without position, drift {drift} m");
     assert_eq!(b.inject(4.0, 0.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
-    b.run_until(3.0, "GPS health back", |b| b.health().unwrap() & 0x20 == 0x20);
+    b.run_until(3.0, "GPS health back", |b| {
+        b.health().unwrap() & 0x20 == 0x20
+    });
     assert!(b.has_text("GPS regained"), "{:?}", b.texts());
 }
 
@@ -205,7 +214,11 @@ fn gps_off_in_hover_descends_lands_and_recovers_on_restore() {
 fn one_motor_off_in_hover_brings_the_quad_down_and_crash_detection_disarms() {
     let mut b = Bench::airborne(20.0);
     assert_eq!(b.inject(101.0, 1.0, 1.0), MavResult::MAV_RESULT_ACCEPTED);
-    assert!(b.has_text("Failure injection: motor 1 off"), "{:?}", b.texts());
+    assert!(
+        b.has_text("Failure injection: motor 1 off"),
+        "{:?}",
+        b.texts()
+    );
     b.run_until(10.0, "crash and disarm", |b| {
         b.has_text("Crash") && b.heartbeat().is_some_and(|(_, armed)| !armed)
     });
@@ -245,10 +258,15 @@ fn stuck_baro_is_unhealthy_and_gps_keeps_the_height() {
     );
     b.run(15.0);
     let truth = -b.v.plant.body().pos_ned_m.z;
-    assert!((truth - 15.0).abs() < 1.0, "flew to {truth} m on a stuck baro");
+    assert!(
+        (truth - 15.0).abs() < 1.0,
+        "flew to {truth} m on a stuck baro"
+    );
     assert_eq!(b.health().unwrap() & 0x8, 0, "still unhealthy");
     assert_eq!(b.inject(3.0, 0.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
-    b.run_until(2.0, "baro health back", |b| b.health().unwrap() & 0x8 == 0x8);
+    b.run_until(2.0, "baro health back", |b| {
+        b.health().unwrap() & 0x8 == 0x8
+    });
 }
 
 #[test]

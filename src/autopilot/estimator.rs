@@ -206,7 +206,10 @@ impl Estimator {
             .filter(|_| s.baro_fresh && s.baro_alt_m.is_finite())
         {
             let dz = z0 - s.baro_alt_m - e.pos_ned_m.z;
-            if self.checks.baro(s.time_us, s.baro_alt_m, Some(dz), e.gps_fix) {
+            if self
+                .checks
+                .baro(s.time_us, s.baro_alt_m, Some(dz), e.gps_fix)
+            {
                 e.pos_ned_m.z += dz * K_BARO;
             }
         }

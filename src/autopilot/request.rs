@@ -64,9 +64,7 @@ impl Autopilot {
     /// STATUSTEXT; else ACCEPTED and queued (with a STATUSTEXT naming the failure).
     pub(crate) fn inject_failure(&mut self, r: FailureRequest) -> CommandResult {
         if crate::autopilot::api::VehicleApi::params(self).get("SYS_FAILURE_EN") == 0.0 {
-            return CommandResult::Denied(
-                "Failure injection disabled (SYS_FAILURE_EN = 0)".into(),
-            );
+            return CommandResult::Denied("Failure injection disabled (SYS_FAILURE_EN = 0)".into());
         }
         let (unit, kind) = (unit_name(r.unit), type_name(r.kind));
         let n = failures::instances(r.unit, MOTORS);

@@ -21,6 +21,9 @@ pub const GYRO_RANGE_RAD_S: f64 = 35.0;
 pub const ACCEL_RANGE_M_S2: f64 = 157.0;
 /// [µs] an IMU reading out of range or stuck keeps the IMU unhealthy this long.
 pub const IMU_HOLD_US: u64 = 1_000_000;
+/// Consecutive out-of-range IMU readings that make it garbage (one alone is an impact:
+/// touchdown stops the airframe within one sample).
+pub const IMU_RANGE_COUNT: u32 = 3;
 /// [m] baro height innovation gate (against the GPS-aided height).
 pub const BARO_GATE_M: f64 = 5.0;
 /// [m] horizontal and vertical GPS position innovation gate.
@@ -81,6 +84,9 @@ pub struct SensorChecks {
     accel: Repeat<Vec3>,
     baro: Repeat<f64>,
     mag: Repeat<Vec3>,
+    /// Consecutive out-of-range gyro / accel readings.
+    gyro_over: u32,
+    accel_over: u32,
     /// [µs] last time the gyro / accel were bad.
     gyro_bad_us: Option<u64>,
     accel_bad_us: Option<u64>,
@@ -96,12 +102,22 @@ impl SensorChecks {
     /// Every IMU sample: stuck or out-of-range readings.
     #[inline]
     pub fn imu(&mut self, t_us: u64, gyro: &Vec3, accel: &Vec3) {
-        if self.gyro.stuck(*gyro) || gyro.norm_squared() > GYRO_RANGE_RAD_S * GYRO_RANGE_RAD_S {
+        let over = |n: &mut u32, out: bool| {
+            *n = if out { n.saturating_add(1) } else { 0 };
+            *n >= IMU_RANGE_COUNT
+        };
+        let g_out = over(
+            &mut self.gyro_over,
+            gyro.norm_squared() > GYRO_RANGE_RAD_S * GYRO_RANGE_RAD_S,
+        );
+        if self.gyro.stuck(*gyro) || g_out {
             self.gyro_bad_us = Some(t_us);
         }
-        if self.accel.stuck(*accel)
-            || accel.norm_squared() > ACCEL_RANGE_M_S2 * ACCEL_RANGE_M_S2
-        {
+        let a_out = over(
+            &mut self.accel_over,
+            accel.norm_squared() > ACCEL_RANGE_M_S2 * ACCEL_RANGE_M_S2,
+        );
+        if self.accel.stuck(*accel) || a_out {
             self.accel_bad_us = Some(t_us);
         }
     }
@@ -120,7 +136,14 @@ impl SensorChecks {
 
     /// A fresh magnetometer reading (body FRD) with the attitude-rotated field `m_ned`,
     /// the reference `r_ned` and the heading innovation `sin_err`: fuse it?
-    pub fn mag(&mut self, t_us: u64, m_frd: &Vec3, m_ned: &Vec3, r_ned: &Vec3, sin_err: f64) -> bool {
+    pub fn mag(
+        &mut self,
+        t_us: u64,
+        m_frd: &Vec3,
+        m_ned: &Vec3,
+        r_ned: &Vec3,
+        sin_err: f64,
+    ) -> bool {
         let stuck = self.mag.stuck(*m_frd);
         let incl = (m_ned.z.clamp(-1.0, 1.0).asin() - r_ned.z.clamp(-1.0, 1.0).asin()).abs();
         let ok = !stuck && incl < MAG_GATE_RAD && sin_err.abs() < MAG_GATE_RAD.sin();
@@ -170,7 +193,8 @@ impl SensorChecks {
 
     /// Health at `t_us`.
     pub fn health(&self, t_us: u64) -> SensorHealth {
-        let recent = |t: Option<u64>, within: u64| t.is_some_and(|t| t_us.saturating_sub(t) <= within);
+        let recent =
+            |t: Option<u64>, within: u64| t.is_some_and(|t| t_us.saturating_sub(t) <= within);
         SensorHealth {
             gyro: !recent(self.gyro_bad_us, IMU_HOLD_US),
             accel: !recent(self.accel_bad_us, IMU_HOLD_US),
@@ -209,9 +233,13 @@ mod tests {
             c.imu(k, &g, &(a + g * k as f64));
         }
         assert!(!c.health(20).gyro && c.health(20).accel);
-        c.imu(21, &g, &Vec3::new(500.0, 0.0, 0.0));
-        assert!(!c.health(21).accel);
-        assert!(c.health(21 + IMU_HOLD_US + 1).accel);
+        let hit = Vec3::new(500.0, 0.0, 0.0);
+        c.imu(21, &(g * 2.0), &hit);
+        assert!(c.health(21).accel, "one spike is an impact");
+        c.imu(22, &(g * 3.0), &(hit * 1.1));
+        c.imu(23, &(g * 4.0), &(hit * 1.2));
+        assert!(!c.health(23).accel, "three in a row are garbage");
+        assert!(c.health(23 + IMU_HOLD_US + 1).accel);
     }
 
     #[test]
@@ -221,18 +249,38 @@ mod tests {
         let p = |x: f64| Vec3::new(x, 0.0, 0.0);
         assert_eq!(c.gps(0, &p(0.0), &z, &z, &z), GpsVerdict::Reset);
         assert_eq!(c.gps(100_000, &p(0.01), &z, &p(0.01), &z), GpsVerdict::Fuse);
-        assert_eq!(c.gps(200_000, &p(0.01), &z, &p(0.01), &z), GpsVerdict::Reject, "stuck");
-        assert_eq!(c.gps(300_000, &p(50.0), &z, &p(50.0), &z), GpsVerdict::Reject, "gate");
+        assert_eq!(
+            c.gps(200_000, &p(0.01), &z, &p(0.01), &z),
+            GpsVerdict::Reject,
+            "stuck"
+        );
+        assert_eq!(
+            c.gps(300_000, &p(50.0), &z, &p(50.0), &z),
+            GpsVerdict::Reject,
+            "gate"
+        );
         assert!(c.health(1_100_000).gps);
         assert!(!c.health(1_200_000).gps, "timed out");
         // Back after the timeout: the first fix alone does not reset, two consistent do.
-        assert_eq!(c.gps(2_000_000, &p(3.0), &z, &p(30.0), &z), GpsVerdict::Reject);
-        assert_eq!(c.gps(2_100_000, &p(3.01), &z, &p(30.0), &z), GpsVerdict::Reset);
+        assert_eq!(
+            c.gps(2_000_000, &p(3.0), &z, &p(30.0), &z),
+            GpsVerdict::Reject
+        );
+        assert_eq!(
+            c.gps(2_100_000, &p(3.01), &z, &p(30.0), &z),
+            GpsVerdict::Reset
+        );
         let mut c2 = c.clone();
         assert!(c2.health(2_100_000).gps);
         // Garbage: inconsistent consecutive fixes never reset.
         c2.gps_ok_us = Some(0);
-        assert_eq!(c2.gps(3_500_000, &p(400.0), &z, &p(400.0), &z), GpsVerdict::Reject);
-        assert_eq!(c2.gps(3_600_000, &p(-300.0), &z, &p(-300.0), &z), GpsVerdict::Reject);
+        assert_eq!(
+            c2.gps(3_500_000, &p(400.0), &z, &p(400.0), &z),
+            GpsVerdict::Reject
+        );
+        assert_eq!(
+            c2.gps(3_600_000, &p(-300.0), &z, &p(-300.0), &z),
+            GpsVerdict::Reject
+        );
     }
 }

@@ -88,8 +88,18 @@ mod tests {
         assert_eq!(r.kind, FailureType::Off);
         assert_eq!(r.instance, 2);
         assert_eq!(request(&p(4.0, 0.0, 0.0)).unwrap().kind, FailureType::Ok);
-        for bad in [p(f32::NAN, 1.0, 0.0), p(4.0, 8.0, 0.0), p(4.0, 1.5, 0.0), p(50.0, 1.0, 0.0), p(4.0, 1.0, -1.0)] {
-            assert_eq!(request(&bad).unwrap_err().0, MavResult::MAV_RESULT_DENIED, "{bad:?}");
+        for bad in [
+            p(f32::NAN, 1.0, 0.0),
+            p(4.0, 8.0, 0.0),
+            p(4.0, 1.5, 0.0),
+            p(50.0, 1.0, 0.0),
+            p(4.0, 1.0, -1.0),
+        ] {
+            assert_eq!(
+                request(&bad).unwrap_err().0,
+                MavResult::MAV_RESULT_DENIED,
+                "{bad:?}"
+            );
         }
         let (r, t) = request(&p(8.0, 1.0, 0.0)).unwrap_err();
         assert_eq!(r, MavResult::MAV_RESULT_UNSUPPORTED);

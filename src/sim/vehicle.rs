@@ -3,9 +3,9 @@
 //! physics step — and optionally its MAVLink link.
 
 use crate::autopilot::command::GeoPoint;
+use crate::autopilot::request::WorldRequest;
 use crate::autopilot::status::BatteryReport;
 use crate::autopilot::vehicle::Autopilot;
-use crate::autopilot::request::WorldRequest;
 use crate::link::VehicleLink;
 use crate::world::failures::{FailureUnit, WorldFailures};
 use crate::world::sensors::{SensorConfig, Sensors};

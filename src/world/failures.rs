@@ -375,7 +375,9 @@ mod tests {
             s.sample(&p, k * 1000);
         }
         s.inject(unit, kind);
-        (1000..1000 + steps).map(|k| s.sample(&p, k * 1000)).collect()
+        (1000..1000 + steps)
+            .map(|k| s.sample(&p, k * 1000))
+            .collect()
     }
 
     #[test]
@@ -387,7 +389,9 @@ mod tests {
         s.inject(FailureUnit::Gps, FailureType::Off);
         s.inject(FailureUnit::Gps, FailureType::Ok);
         assert!(!s.has_faults(), "restored suite costs nothing extra");
-        let n = (0..2000).filter(|k| s.sample(&p, k * 1000).gps.is_some()).count();
+        let n = (0..2000)
+            .filter(|k| s.sample(&p, k * 1000).gps.is_some())
+            .count();
         assert_eq!(n, 20);
     }
 
@@ -415,7 +419,11 @@ mod tests {
         let x = run(FailureUnit::Baro, FailureType::Off, 500);
         assert!(x.iter().all(|s| !s.baro_fresh));
         let x = run(FailureUnit::Baro, FailureType::Stuck, 500);
-        let v: Vec<_> = x.iter().filter(|s| s.baro_fresh).map(|s| s.baro_alt_m).collect();
+        let v: Vec<_> = x
+            .iter()
+            .filter(|s| s.baro_fresh)
+            .map(|s| s.baro_alt_m)
+            .collect();
         assert_eq!(v.len(), 25);
         assert!(v.iter().all(|a| *a == v[0]));
         let x = run(FailureUnit::Mag, FailureType::Off, 500);

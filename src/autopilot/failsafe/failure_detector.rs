@@ -125,9 +125,11 @@ impl Autopilot {
             return;
         }
         let reason = format!(
-            "Failure detector: attitude failure (roll {roll_d:.0}°, pitch {pitch_d:.0}°)"
+            "Failure detector: attitude failure (roll {roll_d:.0} deg, pitch {pitch_d:.0} deg)"
         );
-        let since_takeoff_s = m.takeoff_us.map_or(0.0, |t| now.saturating_sub(t) as f64 * 1e-6);
+        let since_takeoff_s = m
+            .takeoff_us
+            .map_or(0.0, |t| now.saturating_sub(t) as f64 * 1e-6);
         let lockdown = self.param("COM_LKDOWN_TKO");
         let action = if lockdown >= 0.0 && since_takeoff_s < lockdown {
             FailsafeAction::Disarm

@@ -53,10 +53,7 @@ impl Autopilot {
         let mut m = self.monitors.position;
         if valid {
             if m.lost_since_us.is_some() {
-                self.text(
-                    severity::INFO,
-                    "GPS regained: global position valid".into(),
-                );
+                self.text(severity::INFO, "GPS regained: global position valid".into());
             }
             m = PositionMonitor {
                 had_position: true,
