@@ -517,3 +517,38 @@ pub fn count(rx: &[Rx], msgid: u32) -> usize {
 }
 
 pub const NAN: f32 = f32::NAN;
+
+/// A real vehicle (the first one `cfg` builds) behind its real link, sending (udpout) to
+/// a fresh ground station, stepped by the test; each test file adds its own methods.
+pub struct SimBench {
+    /// Carries the link's receive task.
+    pub _rt: tokio::runtime::Runtime,
+    pub v: quadsitl::sim::vehicle::SimVehicle,
+    pub gcs: Gcs,
+    pub now_us: u64,
+    pub rx: Vec<Rx>,
+}
+
+impl SimBench {
+    pub fn open(cfg: &quadsitl::sim::config::SimConfig) -> Self {
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(1)
+            .enable_all()
+            .build()
+            .unwrap();
+        let gcs = Gcs::new(255, 190, None);
+        let mut v = quadsitl::sim::runner::build_vehicles(cfg).remove(0);
+        let lc = LinkConfig {
+            sysid: 1,
+            links: vec![LinkSpec::UdpOut(gcs.addr())],
+        };
+        v.link = Some(VehicleLink::open(&lc, rt.handle()).unwrap());
+        Self {
+            _rt: rt,
+            v,
+            gcs,
+            now_us: 0,
+            rx: Vec::new(),
+        }
+    }
+}

@@ -7,52 +7,20 @@
 #[path = "link_fake.rs"]
 mod fake;
 
-use fake::{cmd_long, Gcs, Rx};
+use fake::cmd_long;
 use mavlink::dialects::common::*;
 use quadsitl::autopilot::api::VehicleApi;
-use quadsitl::link::{LinkConfig, LinkSpec, VehicleLink};
 use quadsitl::sim::config::SimConfig;
-use quadsitl::sim::runner::build_vehicles;
-use quadsitl::sim::vehicle::SimVehicle;
 use quadsitl::world::Airframe;
 
 /// PX4 custom mode AUTO (4) / LAND (6) as HEARTBEAT carries it.
 const AUTO_LAND: u32 = (4 << 16) | (6 << 24);
 
-struct Bench {
-    _rt: tokio::runtime::Runtime,
-    v: SimVehicle,
-    gcs: Gcs,
-    now_us: u64,
-    rx: Vec<Rx>,
-}
+type Bench = fake::SimBench;
 
 impl Bench {
     fn new() -> Self {
-        let rt = tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(1)
-            .enable_all()
-            .build()
-            .unwrap();
-        let gcs = Gcs::new(255, 190, None);
-        let mut v = build_vehicles(&SimConfig::new(Airframe::x650())).remove(0);
-        v.link = Some(
-            VehicleLink::open(
-                &LinkConfig {
-                    sysid: 1,
-                    links: vec![LinkSpec::UdpOut(gcs.addr())],
-                },
-                rt.handle(),
-            )
-            .unwrap(),
-        );
-        let mut b = Self {
-            _rt: rt,
-            v,
-            gcs,
-            now_us: 0,
-            rx: Vec::new(),
-        };
+        let mut b = Self::open(&SimConfig::new(Airframe::x650()));
         b.run_until(5.0, "first heartbeat", |b| b.gcs.target.is_some());
         b
     }

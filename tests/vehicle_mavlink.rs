@@ -10,22 +10,13 @@
 #[path = "link_fake.rs"]
 mod fake;
 
-use fake::{cmd_long, Gcs, Rx};
+use fake::cmd_long;
 use mavlink::dialects::common::*;
 use quadsitl::autopilot::status::LandedState;
-use quadsitl::link::{LinkConfig, LinkSpec, VehicleLink};
 use quadsitl::sim::config::SimConfig;
-use quadsitl::sim::runner::build_vehicles;
-use quadsitl::sim::vehicle::SimVehicle;
 use quadsitl::world::Airframe;
 
-struct Bench {
-    _rt: tokio::runtime::Runtime,
-    v: SimVehicle,
-    gcs: Gcs,
-    now_us: u64,
-    rx: Vec<Rx>,
-}
+type Bench = fake::SimBench;
 
 impl Bench {
     fn new() -> Self {
@@ -33,25 +24,7 @@ impl Bench {
     }
 
     fn with_config(cfg: SimConfig) -> Self {
-        let rt = tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(1)
-            .enable_all()
-            .build()
-            .unwrap();
-        let gcs = Gcs::new(255, 190, None);
-        let mut v = build_vehicles(&cfg).remove(0);
-        let lc = LinkConfig {
-            sysid: 1,
-            links: vec![LinkSpec::UdpOut(gcs.addr())],
-        };
-        v.link = Some(VehicleLink::open(&lc, rt.handle()).unwrap());
-        let mut b = Self {
-            _rt: rt,
-            v,
-            gcs,
-            now_us: 0,
-            rx: Vec::new(),
-        };
+        let mut b = Self::open(&cfg);
         // The vehicle speaks first (udpout); its first heartbeat teaches the GCS its address.
         b.run_until(5.0, |b| b.gcs.target.is_some());
         b

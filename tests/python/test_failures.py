@@ -35,6 +35,16 @@ def hover(c, alt_m):
     c.wait_mode("LOITER", sim_s=30)
 
 
+def hovering(mav, alt_m=15.0):
+    """A vehicle with failure injection enabled, hovering at `alt_m`; returns the client
+    and the number of STATUSTEXTs received so far."""
+    c = mav(speedup=25)
+    c.wait_ready()
+    enable_failures(c)
+    hover(c, alt_m)
+    return c, len(c.statustexts)
+
+
 def mission_items(home, n=4):
     items = []
     for k in range(n):
@@ -90,11 +100,7 @@ def test_mavsdk_gps_off_in_mission_failsafe_lands_and_restore_brings_health_back
 
 @pytest.mark.timeout(90)
 def test_pymavlink_motor_off_in_hover_crashes_and_disarms(mav):
-    c = mav(speedup=25)
-    c.wait_ready()
-    enable_failures(c)
-    hover(c, 15.0)
-    n = len(c.statustexts)
+    c, n = hovering(mav)
     ack = c.command_long(INJECT, MOTOR, OFF, 1)
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED, ack
     c.wait_statustext(n, c.wall(10), cond=lambda t: t.startswith("Crash"), what="crash")
@@ -103,11 +109,7 @@ def test_pymavlink_motor_off_in_hover_crashes_and_disarms(mav):
 
 @pytest.mark.timeout(90)
 def test_pymavlink_two_motors_off_attitude_failure_then_crash(mav):
-    c = mav(speedup=25)
-    c.wait_ready()
-    enable_failures(c)
-    hover(c, 15.0)
-    n = len(c.statustexts)
+    c, n = hovering(mav)
     for instance in (1, 3):  # both front motors (PX4 quad-x numbering)
         assert c.command_long(INJECT, MOTOR, OFF, instance).result == mavlink.MAV_RESULT_ACCEPTED
     c.wait_statustext(n, c.wall(5), cond=lambda t: "Failure detector: attitude failure" in t,
