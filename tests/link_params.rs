@@ -173,7 +173,7 @@ fn set_is_echoed_to_every_client() {
 }
 
 #[test]
-fn failure_injection_follows_sys_failure_en() {
+fn failure_injection_with_sys_failure_en_is_handed_to_the_vehicle() {
     let mut h = Harness::udpin(1);
     h.exchange(
         0,
@@ -192,6 +192,14 @@ fn failure_injection_follows_sys_failure_en() {
             0,
         ),
     );
-    // Enabled, but this vehicle has no failure injection yet.
-    assert_eq!(acks(&rx)[0].1.result, MavResult::MAV_RESULT_UNSUPPORTED);
+    // The link translates; SYS_FAILURE_EN and the rest are the vehicle's to check (the
+    // real autopilot's answers are tested in src/autopilot/request.rs and
+    // tests/sim_failures.rs; this fake accepts).
+    assert_eq!(acks(&rx)[0].1.result, MavResult::MAV_RESULT_ACCEPTED);
+    assert!(matches!(
+        h.veh.commands.last(),
+        Some(quadsitl::autopilot::command::Command::InjectFailure(r))
+            if r.unit == quadsitl::world::failures::FailureUnit::Gps
+                && r.kind == quadsitl::world::failures::FailureType::Off
+    ));
 }
