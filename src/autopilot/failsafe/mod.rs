@@ -10,6 +10,8 @@
 
 pub mod battery;
 pub mod failure_detector;
+#[cfg(test)]
+mod monitor_tests;
 pub mod position;
 
 use crate::autopilot::control::{FlightTask, StickMode};
