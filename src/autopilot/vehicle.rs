@@ -164,7 +164,7 @@ impl Autopilot {
             battery_level: commander::BatteryLevel::Ok,
             cp,
             world_requests: Vec::new(),
-            monitors: Default::default(),
+            monitors: crate::autopilot::failsafe::Monitors::for_airframe(airframe),
         }
     }
 
@@ -180,6 +180,11 @@ impl Autopilot {
         self.now_us = now_us;
         self.battery = battery;
         self.estimator.update(sample);
+        if sample.accel_frd_m_s2.norm_squared()
+            > crate::autopilot::failsafe::crash::IMPACT_SPECIFIC_FORCE_M_S2.powi(2)
+        {
+            self.impact_check(&sample.accel_frd_m_s2, dt_s);
+        }
         if self.params.generation() != self.params_generation {
             self.params_generation = self.params.generation();
             self.controller.apply_params(&self.params);
@@ -200,7 +205,8 @@ impl Autopilot {
         self.motor_cmd
     }
 
-    /// The plant reports a crash (an impact the airframe does not survive).
+    /// A crash (an impact the airframe does not survive, found by
+    /// [`crate::autopilot::failsafe::crash`]): motors stopped, disarmed.
     pub fn notify_crash(&mut self, impact_m_s: f64) {
         if !self.crashed {
             self.crashed = true;

@@ -9,7 +9,7 @@ use crate::autopilot::vehicle::Autopilot;
 use crate::link::VehicleLink;
 use crate::world::failures::{FailureUnit, WorldFailures};
 use crate::world::sensors::{SensorConfig, Sensors};
-use crate::world::{Airframe, GroundContact, Plant, PlantConfig};
+use crate::world::{Airframe, Plant, PlantConfig};
 use crate::Vec3;
 
 /// How often the telemetry snapshot is rebuilt and the link polled without inbound
@@ -99,9 +99,6 @@ impl SimVehicle {
             cmd = self.failures.esc_commands(&cmd);
         }
         self.plant.step(&cmd, dt_s);
-        if let GroundContact::Crashed { impact_m_s } = self.plant.contact() {
-            self.autopilot.notify_crash(impact_m_s);
-        }
     }
 
     /// Carry out what the autopilot asked of the world (failure injection): break or

@@ -9,6 +9,7 @@
 //! simulated world's state.
 
 pub mod battery;
+pub mod crash;
 pub mod failure_detector;
 #[cfg(test)]
 mod monitor_tests;
@@ -46,13 +47,28 @@ const MONITOR_PERIOD_US: u64 = 20_000;
 const DESCEND_THROTTLE: f64 = 0.25;
 
 /// State of the failure monitors.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Monitors {
     next_us: u64,
     pub(crate) position: position::PositionMonitor,
     pub(crate) attitude: failure_detector::AttitudeMonitor,
     /// Descending without position (until touchdown, a mode change or disarm).
     pub(crate) descend: bool,
+    /// ([m/s] touchdown speed, [rad] touchdown tilt) the airframe survives.
+    pub(crate) crash_limits: (f64, f64),
+}
+
+impl Monitors {
+    /// Monitors for `airframe` (its crash limits).
+    pub fn for_airframe(airframe: &crate::world::Airframe) -> Self {
+        Self {
+            crash_limits: (
+                airframe.ground.crash_speed_m_s,
+                airframe.ground.crash_tilt_rad,
+            ),
+            ..Default::default()
+        }
+    }
 }
 
 impl Autopilot {

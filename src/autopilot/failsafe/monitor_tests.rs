@@ -177,3 +177,29 @@ fn attitude_failure_later_in_flight_only_reports_by_default() {
     );
     assert!(s.v.autopilot.armed(), "CBRK_FLIGHTTERM 121212: report only");
 }
+
+#[test]
+fn the_imu_finds_the_crash_the_plant_had_at_the_speed_it_had() {
+    let mut s = Sim::hovering(20.0);
+    s.inject(FailureUnit::Motor, FailureType::Off, 1);
+    s.run(8.0);
+    let crate::world::GroundContact::Crashed { impact_m_s } = s.v.plant.contact() else {
+        panic!("no crash: {:?}", s.v.plant.contact());
+    };
+    let text = s
+        .texts
+        .iter()
+        .find(|t| t.starts_with("Crash"))
+        .expect("crash detected");
+    let felt: f64 = text["Crash: touchdown at ".len()..]
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        (felt - impact_m_s).abs() < 0.1 * impact_m_s,
+        "{text} vs {impact_m_s}"
+    );
+    assert!(!s.v.autopilot.armed());
+}
