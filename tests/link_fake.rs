@@ -81,9 +81,11 @@ pub fn status() -> VehicleStatus {
             remaining: 0.9,
             cells: 4,
         },
+        battery_level: quadsitl::autopilot::commander::BatteryLevel::Ok,
         mission_current: 0,
         mission_count: 0,
         mission_state: MissionState::NoMission,
+        orbit: None,
         load: 0.1,
         health: quadsitl::autopilot::sensor_checks::SensorHealth {
             gps: true,
@@ -101,6 +103,8 @@ pub struct FakeVehicle {
     pub mission: Vec<MissionItem>,
     pub events: Vec<Event>,
     pub replace_calls: usize,
+    /// Sim times [µs] of the GCS heartbeats the link reported.
+    pub gcs_heartbeats: Vec<u64>,
 }
 
 impl Default for FakeVehicle {
@@ -113,6 +117,7 @@ impl Default for FakeVehicle {
             mission: Vec::new(),
             events: Vec::new(),
             replace_calls: 0,
+            gcs_heartbeats: Vec::new(),
         }
     }
 }
@@ -223,6 +228,10 @@ impl VehicleApi for FakeVehicle {
     }
     fn take_events(&mut self) -> Vec<Event> {
         std::mem::take(&mut self.events)
+    }
+
+    fn gcs_heartbeat(&mut self, now_us: u64) {
+        self.gcs_heartbeats.push(now_us);
     }
 }
 
@@ -511,6 +520,16 @@ pub fn texts(rx: &[Rx]) -> Vec<String> {
     out
 }
 
+/// The MISSION_ACK results in `rx`.
+pub fn mission_acks(rx: &[Rx]) -> Vec<MavMissionResult> {
+    rx.iter()
+        .filter_map(|r| match &r.msg {
+            MavMessage::MISSION_ACK(m) => Some(m.mavtype),
+            _ => None,
+        })
+        .collect()
+}
+
 pub fn count(rx: &[Rx], msgid: u32) -> usize {
     use mavlink::Message;
     rx.iter().filter(|r| r.msg.message_id() == msgid).count()
@@ -518,8 +537,32 @@ pub fn count(rx: &[Rx], msgid: u32) -> usize {
 
 pub const NAN: f32 = f32::NAN;
 
-/// A real vehicle (the first one `cfg` builds) behind its real link, sending (udpout) to
-/// a fresh ground station, stepped by the test; each test file adds its own methods.
+/// The real vehicle of `cfg` behind a real link sending (udpout) to a new ground station
+/// (sysid 255, compid 190); the runtime runs the link's I/O and must outlive it.
+pub fn real_vehicle(
+    cfg: &quadsitl::sim::config::SimConfig,
+) -> (
+    tokio::runtime::Runtime,
+    quadsitl::sim::vehicle::SimVehicle,
+    Gcs,
+) {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .unwrap();
+    let gcs = Gcs::new(255, 190, None);
+    let mut v = quadsitl::sim::runner::build_vehicles(cfg).remove(0);
+    let lc = LinkConfig {
+        sysid: 1,
+        links: vec![LinkSpec::UdpOut(gcs.addr())],
+    };
+    v.link = Some(VehicleLink::open(&lc, rt.handle()).unwrap());
+    (rt, v, gcs)
+}
+
+/// [`real_vehicle`] with the simulated clock and the received frames, stepped by the
+/// test; each test file adds its own methods.
 pub struct SimBench {
     /// Carries the link's receive task.
     pub _rt: tokio::runtime::Runtime,
@@ -531,18 +574,7 @@ pub struct SimBench {
 
 impl SimBench {
     pub fn open(cfg: &quadsitl::sim::config::SimConfig) -> Self {
-        let rt = tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(1)
-            .enable_all()
-            .build()
-            .unwrap();
-        let gcs = Gcs::new(255, 190, None);
-        let mut v = quadsitl::sim::runner::build_vehicles(cfg).remove(0);
-        let lc = LinkConfig {
-            sysid: 1,
-            links: vec![LinkSpec::UdpOut(gcs.addr())],
-        };
-        v.link = Some(VehicleLink::open(&lc, rt.handle()).unwrap());
+        let (rt, v, gcs) = real_vehicle(cfg);
         Self {
             _rt: rt,
             v,

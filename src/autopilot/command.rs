@@ -3,7 +3,9 @@
 //! "Not set" is `None`, never NaN: the link turns MAVLink's NaN params into `None` and
 //! refuses non-finite values where a number is required before they get here.
 
+use crate::autopilot::calibration::CalibrationRequest;
 use crate::autopilot::mission::MissionItem;
+use crate::autopilot::power::PowerAction;
 use crate::autopilot::status::FlightMode;
 use crate::{Quat, Vec3};
 
@@ -67,6 +69,15 @@ pub enum Command {
     /// MAV_CMD_INJECT_FAILURE: fail (or restore) a simulated part; served only with
     /// `SYS_FAILURE_EN` = 1, and handed to the simulation through the world-request outbox.
     InjectFailure(crate::world::failures::FailureRequest),
+    /// MAV_CMD_PREFLIGHT_CALIBRATION: start or cancel a sensor calibration.
+    Calibrate(CalibrationRequest),
+    /// MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN param 1 for the autopilot.
+    RebootShutdown(PowerAction),
+    /// MAV_CMD_DO_FLIGHTTERMINATION: `on` = terminate now (motors off, latched until
+    /// reboot); `!on` cannot undo a termination.
+    FlightTermination { on: bool },
+    /// Orbit a circle (MAV_CMD_DO_ORBIT, PX4 POSCTL.ORBIT).
+    Orbit(crate::autopilot::navigator::orbit::OrbitRequest),
 }
 
 /// The answer to one [`Command`] (maps onto MAV_RESULT).
@@ -95,6 +106,17 @@ pub enum Setpoint {
     Attitude(AttitudeSetpoint),
     /// Pilot sticks (MANUAL_CONTROL / RC_CHANNELS_OVERRIDE).
     Manual(ManualInput),
+    /// Where the follow-me target is (FOLLOW_TARGET).
+    FollowTarget(FollowTargetSample),
+}
+
+/// One FOLLOW_TARGET report of the target's position.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FollowTargetSample {
+    /// Target position (altitude AMSL).
+    pub at: GeoPoint,
+    /// [m/s] target velocity, world NED; `None` when the message gives none.
+    pub vel_ned_m_s: Option<Vec3>,
 }
 
 /// Offboard trajectory setpoint; every field optional, as MAVLink's type_mask allows.

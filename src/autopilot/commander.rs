@@ -92,7 +92,7 @@ pub const PARAMS: &[ParamDef] = &[
         max: 3.0,
         unit: "",
         description:
-            "Action at critical battery: 0 warning, 2 land, 3 return (emergency always lands)",
+            "Battery failsafe: 0 warning, 2 land, 3 return at critical then land at emergency (1 = return at both, PX4's legacy value)",
     },
 ];
 
@@ -248,6 +248,9 @@ pub fn check_mode(s: &CommanderState, mode: FlightMode) -> CommandResult {
         }
         FlightMode::Offboard if !s.offboard_fresh => {
             CommandResult::Denied("Offboard rejected: no recent offboard setpoint".into())
+        }
+        FlightMode::FollowTarget if !s.armed || s.on_ground() => {
+            CommandResult::Denied("Follow target rejected: vehicle not flying".into())
         }
         FlightMode::Takeoff if !s.armed => {
             CommandResult::Denied("Takeoff rejected: vehicle not armed".into())

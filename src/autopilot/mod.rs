@@ -7,15 +7,18 @@
 //! snapshots and [`status::Event`]s.
 
 pub mod api;
+pub mod calibration;
 pub mod command;
 pub mod commander;
 pub mod control;
 pub mod estimate;
 pub mod estimator;
 pub mod failsafe;
+pub mod home_check;
 pub mod mission;
 pub mod navigator;
 pub mod params;
+pub mod power;
 pub mod request;
 pub mod sensor_checks;
 pub mod status;

@@ -77,6 +77,12 @@ pub fn all() -> Vec<&'static ParamDef> {
         crate::autopilot::navigator::PARAMS,
         crate::autopilot::failsafe::position::PARAMS,
         crate::autopilot::failsafe::failure_detector::PARAMS,
+        crate::autopilot::calibration::PARAMS,
+        crate::autopilot::failsafe::PARAMS,
+        crate::sim::sim_battery::PARAMS,
+        crate::autopilot::navigator::rtl_cone::PARAMS,
+        crate::autopilot::navigator::orbit::PARAMS,
+        crate::autopilot::navigator::follow_target::PARAMS,
     ];
     tables.iter().flat_map(|t| t.iter()).collect()
 }

@@ -25,6 +25,19 @@ pub enum FlightMode {
     Land,
     /// OFFBOARD: follow streamed setpoints.
     Offboard,
+    /// POSCTL.ORBIT: fly around a circle (MAV_CMD_DO_ORBIT).
+    Orbit,
+    /// AUTO.FOLLOW_TARGET: follow the target of FOLLOW_TARGET messages (MAVSDK FollowMe).
+    FollowTarget,
+}
+
+/// The orbit being flown, for ORBIT_EXECUTION_STATUS.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrbitReport {
+    /// [m] radius; positive = clockwise.
+    pub radius_m: f64,
+    /// Centre; its altitude [m AMSL] is the orbit's.
+    pub center: GeoPoint,
 }
 
 /// Landed state (MAV_LANDED_STATE).
@@ -52,6 +65,8 @@ pub enum SystemState {
     Standby,
     Active,
     Critical,
+    /// Emergency battery level in flight (MAV_STATE_EMERGENCY).
+    Emergency,
     /// Flight termination is active (MAV_STATE_FLIGHT_TERMINATION).
     FlightTermination,
 }
@@ -106,10 +121,15 @@ pub struct VehicleStatus {
     /// Normalised motor commands 0..1 as sent to the ESCs.
     pub motor_cmd: [f64; 4],
     pub battery: BatteryReport,
+    /// The battery failsafe's level (BAT_LOW_THR / BAT_CRIT_THR / BAT_EMERGEN_THR):
+    /// BATTERY_STATUS.charge_state.
+    pub battery_level: crate::autopilot::commander::BatteryLevel,
     /// Current mission item (index in the stored mission) and the item count.
     pub mission_current: u16,
     pub mission_count: u16,
     pub mission_state: MissionState,
+    /// The orbit flown in [`FlightMode::Orbit`], else `None`.
+    pub orbit: Option<OrbitReport>,
     /// CPU load of this vehicle's share of the simulation, 0..1.
     pub load: f64,
     /// Each sensor's health as the estimator's checks judge it (SYS_STATUS health bits).

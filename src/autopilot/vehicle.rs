@@ -3,13 +3,16 @@
 //! the link and `update(sensors, dt) -> motor commands` for the simulation runner.
 
 use crate::autopilot::api::VehicleApi;
+use crate::autopilot::calibration::{CalOutput, Calibration, SensorCorrection};
 use crate::autopilot::command::{Command, CommandResult, GeoPoint, Setpoint};
 use crate::autopilot::commander::{self, CommanderParams, CommanderState};
 use crate::autopilot::control::{Controller, FlightTask, StickMode};
 use crate::autopilot::estimator::Estimator;
+use crate::autopilot::failsafe::{FailsafeParams, FailsafeState};
 use crate::autopilot::mission::{self, ItemError, MissionItem};
 use crate::autopilot::navigator::{NavMode, Navigator};
 use crate::autopilot::params::{ParamError, ParamStore};
+use crate::autopilot::power::{self, SystemRequest};
 use crate::autopilot::status::{
     BatteryReport, Event, FlightMode, LandedState, MissionState, SystemState, VehicleStatus,
 };
@@ -18,6 +21,8 @@ use crate::geo::LocalFrame;
 use crate::world::sensors::SensorSample;
 use crate::world::Airframe;
 use crate::{Quat, Vec3};
+
+mod navmodes;
 
 /// MAV_SEVERITY values used in STATUSTEXT events.
 pub mod severity {
@@ -88,6 +93,15 @@ pub struct Autopilot {
     pub(crate) world_requests: Vec<crate::autopilot::request::WorldRequest>,
     /// Failure monitors' state (position loss, attitude failure, impact).
     pub(crate) monitors: crate::autopilot::failsafe::Monitors,
+    /// Sensor calibration worker and the offsets applied to raw samples.
+    calibration: Calibration,
+    correction: SensorCorrection,
+    /// Reboot/shutdown asked of the simulation (drained by `take_request`).
+    request: Option<SystemRequest>,
+    /// True when this vehicle is alone in its process (shutdown may end it).
+    sole_vehicle: bool,
+    /// The failsafe monitors (src/autopilot/failsafe/).
+    fs: FailsafeState,
 }
 
 impl Autopilot {
@@ -95,6 +109,8 @@ impl Autopilot {
     pub fn new(airframe: &Airframe, origin: GeoPoint) -> Self {
         let params = ParamStore::default();
         let cp = CommanderParams::from_store(&params);
+        let correction = SensorCorrection::from_store(&params);
+        let fs = FailsafeState::new(&params);
         let controller = Controller::new(airframe, &params);
         let mut navigator = Navigator::new(&params);
         navigator.set_external_land_detector(true);
@@ -125,9 +141,11 @@ impl Autopilot {
             airspeed_m_s: 0.0,
             motor_cmd: [0.0; 4],
             battery,
+            battery_level: commander::BatteryLevel::Ok,
             mission_current: 0,
             mission_count: 0,
             mission_state: MissionState::NoMission,
+            orbit: None,
             load: 0.0,
             health: Default::default(),
         };
@@ -165,6 +183,11 @@ impl Autopilot {
             cp,
             world_requests: Vec::new(),
             monitors: crate::autopilot::failsafe::Monitors::for_airframe(airframe),
+            calibration: Calibration::default(),
+            correction,
+            request: None,
+            sole_vehicle: false,
+            fs,
         }
     }
 
@@ -179,7 +202,13 @@ impl Autopilot {
     ) -> [f64; 4] {
         self.now_us = now_us;
         self.battery = battery;
-        self.estimator.update(sample);
+        if self.calibration.active() {
+            self.calibrate(sample, now_us);
+        }
+        match self.correction.apply(sample) {
+            Some(corrected) => self.estimator.update(&corrected),
+            None => self.estimator.update(sample),
+        };
         if sample.accel_frd_m_s2.norm_squared()
             > crate::autopilot::failsafe::crash::IMPACT_SPECIFIC_FORCE_M_S2.powi(2)
         {
@@ -187,14 +216,16 @@ impl Autopilot {
         }
         if self.params.generation() != self.params_generation {
             self.params_generation = self.params.generation();
+            self.correction = SensorCorrection::from_store(&self.params);
             self.controller.apply_params(&self.params);
             self.navigator.apply_params(&self.params);
             self.cp = CommanderParams::from_store(&self.params);
+            self.fs.params = FailsafeParams::from_store(&self.params);
         }
         if self.home.is_none() && self.estimator.estimate().gps_fix {
             self.set_home(self.frame.to_geo(&self.estimator.estimate().pos_ned_m));
         }
-        self.battery_failsafe();
+        self.failsafe_checks();
         self.failure_monitors();
         self.last_task = self.choose_task();
         self.update_landed();
@@ -203,6 +234,35 @@ impl Autopilot {
             .update(&self.last_task, self.estimator.estimate(), now_us, dt_s);
         self.motor_cmd = if self.armed { out.motor_cmd } else { [0.0; 4] };
         self.motor_cmd
+    }
+
+    /// Feed the running calibration the raw sample; publish its texts, store its results.
+    fn calibrate(&mut self, raw: &SensorSample, now_us: u64) {
+        let mut out = CalOutput::default();
+        let att = self.estimator.estimate().att;
+        self.calibration.update(raw, &att, now_us, &mut out);
+        self.apply_calibration(out);
+    }
+
+    fn apply_calibration(&mut self, out: CalOutput) {
+        for (name, value) in out.params {
+            if let Err(e) = self.params.set(name, value) {
+                self.text(severity::CRITICAL, format!("[cal] {e}"));
+            }
+        }
+        for (sev, text) in out.texts {
+            self.text(sev, text);
+        }
+    }
+
+    /// The reboot or shutdown the autopilot has accepted, for its owner to carry out.
+    pub fn take_request(&mut self) -> Option<SystemRequest> {
+        self.request.take()
+    }
+
+    /// Whether this vehicle is alone in its process (then shutdown ends the process).
+    pub fn set_sole_vehicle(&mut self, sole: bool) {
+        self.sole_vehicle = sole;
     }
 
     /// A crash (an impact the airframe does not survive, found by
@@ -228,6 +288,12 @@ impl Autopilot {
             SystemState::FlightTermination
         } else if self.crashed {
             SystemState::Critical
+        } else if self.armed && self.battery_level == commander::BatteryLevel::Emergency {
+            SystemState::Emergency
+        } else if self.armed
+            && (self.fs.active || self.battery_level == commander::BatteryLevel::Critical)
+        {
+            SystemState::Critical
         } else if self.armed {
             SystemState::Active
         } else {
@@ -244,6 +310,7 @@ impl Autopilot {
         s.airspeed_m_s = self.estimator.estimate().vel_ned_m_s.norm();
         s.motor_cmd = self.motor_cmd;
         s.battery = self.battery;
+        s.battery_level = self.battery_level;
         s.load = load;
         s.health = self.estimator.health();
         self.sync_status();
@@ -322,6 +389,18 @@ impl Autopilot {
         self.params.get(name)
     }
 
+    pub(crate) fn now_us(&self) -> u64 {
+        self.now_us
+    }
+
+    pub(crate) fn fs(&self) -> &FailsafeState {
+        &self.fs
+    }
+
+    pub(crate) fn fs_mut(&mut self) -> &mut FailsafeState {
+        &mut self.fs
+    }
+
     pub(crate) fn set_terminated(&mut self) {
         self.terminated = true;
     }
@@ -384,6 +463,11 @@ impl Autopilot {
                 .navigator
                 .update(&est, &self.nav_frame, self.now_us, &mut self.events);
             self.nav_task = translate(task, &self.home_offset_ned_m);
+            if self.navigator.take_rtl_handover() {
+                // The mission reached its RTL item: PX4 hands over to AUTO.RTL.
+                self.enter_mode(FlightMode::ReturnToLaunch);
+                return self.nav_update();
+            }
         }
         self.nav_task
     }
@@ -426,6 +510,7 @@ impl Autopilot {
             FlightMode::Hold => Some(NavMode::Loiter),
             FlightMode::ReturnToLaunch => Some(NavMode::ReturnToLaunch),
             FlightMode::Land => Some(NavMode::Land { at: None }),
+            FlightMode::FollowTarget => Some(NavMode::FollowTarget),
             _ => None,
         };
         if let Some(nav) = nav {
@@ -524,11 +609,10 @@ impl Autopilot {
                     },
                     _ if self.landed == LandedState::OnGround => FlightTask::Idle,
                     _ => {
-                        self.text(
-                            severity::WARNING,
-                            "Manual control lost: holding position".into(),
-                        );
-                        self.enter_mode(FlightMode::Hold);
+                        self.manual_control_lost(); // failsafe/manual.rs: NAV_RCL_ACT
+                        if self.terminated {
+                            return FlightTask::Idle;
+                        }
                         self.nav_update()
                     }
                 }
@@ -598,7 +682,8 @@ impl Autopilot {
             self.landed,
             LandedState::InAir | LandedState::Landing | LandedState::TakingOff
         );
-        if airborne && self.armed && self.controller.landed_detected() {
+        // (A terminated vehicle's idle controller is no land detector: it falls.)
+        if airborne && self.armed && !self.terminated && self.controller.landed_detected() {
             self.landed = LandedState::OnGround;
             self.landed_at_us = Some(self.now_us);
             self.touchdown_since_us = None;
@@ -627,7 +712,11 @@ impl Autopilot {
 impl VehicleApi for Autopilot {
     fn command(&mut self, cmd: Command) -> CommandResult {
         let s = self.commander_state();
+        let mode_before = self.mode;
         let result = match cmd {
+            Command::Arm { .. } if self.terminated => {
+                CommandResult::Denied("Arming denied: flight termination active".into())
+            }
             Command::Arm { force } => {
                 let r = commander::check_arm(&s, force);
                 if r == CommandResult::Accepted && !self.armed {
@@ -719,12 +808,18 @@ impl VehicleApi for Autopilot {
                 },
             },
             Command::SetHome(p) => {
-                let home =
-                    p.unwrap_or_else(|| self.frame.to_geo(&self.estimator.estimate().pos_ned_m));
-                self.set_home(home);
-                CommandResult::Accepted
+                let here = self.frame.to_geo(&self.estimator.estimate().pos_ned_m);
+                let home = p.unwrap_or(here);
+                match super::home_check::check_home(&home, &here) {
+                    Ok(()) => {
+                        self.set_home(home);
+                        CommandResult::Accepted
+                    }
+                    Err(why) => CommandResult::Denied(why),
+                }
             }
             Command::InjectFailure(r) => self.inject_failure(r),
+            Command::FlightTermination { on } => self.termination_command(on),
             Command::SetMissionCurrent(seq) => {
                 if usize::from(seq) < self.mission.len() && self.navigator.set_current(seq) {
                     CommandResult::Accepted
@@ -735,14 +830,45 @@ impl VehicleApi for Autopilot {
                     ))
                 }
             }
+            Command::Calibrate(req) => {
+                let mut out = CalOutput::default();
+                let r =
+                    self.calibration
+                        .start(req, self.armed, &self.params, self.now_us, &mut out);
+                self.apply_calibration(out);
+                r
+            }
+            Command::RebootShutdown(action) => {
+                let (r, req) = power::decide(action, self.armed, self.sole_vehicle);
+                if let Some(q) = req {
+                    let what = match q {
+                        SystemRequest::Reboot => "Rebooting autopilot",
+                        SystemRequest::Shutdown => "Shutting down",
+                    };
+                    self.text(severity::CRITICAL, what.into());
+                    self.request = Some(q);
+                }
+                r
+            }
+            Command::Orbit(req) => self.orbit_command(&req),
         };
+        if result == CommandResult::Accepted && self.mode != mode_before {
+            self.fs.user_took_over(); // PX4: a failsafe clears on a mode change
+        }
         self.sync_status();
         self.refuse(result)
     }
 
     fn setpoint(&mut self, sp: Setpoint, now_us: u64) {
         match sp {
-            Setpoint::Manual(_) => self.manual = Some((sp, now_us)),
+            Setpoint::Manual(_) => {
+                self.manual = Some((sp, now_us));
+                self.on_manual_input(now_us);
+            }
+            Setpoint::FollowTarget(t) => {
+                self.navigator
+                    .follow_target_sample(&t, &self.nav_frame, now_us)
+            }
             _ => self.offboard = Some((sp, now_us)),
         }
     }
@@ -790,12 +916,17 @@ impl VehicleApi for Autopilot {
     fn take_events(&mut self) -> Vec<Event> {
         std::mem::take(&mut self.events)
     }
+
+    fn gcs_heartbeat(&mut self, now_us: u64) {
+        self.on_gcs_heartbeat(now_us);
+    }
 }
 
 impl Autopilot {
     /// Bring the snapshot's command-driven fields up to date at once, so a reply built
     /// right after a command or upload (MISSION_CURRENT, HEARTBEAT) tells the new truth.
     fn sync_status(&mut self) {
+        let orbit = self.orbit_report();
         let s = &mut self.status;
         s.armed = self.armed;
         s.mode = self.mode;
@@ -807,6 +938,7 @@ impl Autopilot {
         } else {
             self.navigator.mission_state()
         };
+        s.orbit = orbit;
     }
 
     /// Switch mode after the commander's checks.

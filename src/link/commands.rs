@@ -3,7 +3,9 @@
 
 use std::time::{Duration, Instant};
 
+use crate::autopilot::calibration::CalibrationRequest;
 use crate::autopilot::command::{Command, CommandResult, GeoPoint};
+use crate::autopilot::power::PowerAction;
 use crate::autopilot::status::VehicleStatus;
 use mavlink::dialects::common::MavResult;
 
@@ -11,6 +13,7 @@ use super::modes;
 
 /// MAV_CMD ids served.
 pub mod id {
+    pub const DO_ORBIT: u16 = 34;
     pub const NAV_LOITER_UNLIM: u16 = 17;
     pub const NAV_RETURN_TO_LAUNCH: u16 = 20;
     pub const NAV_LAND: u16 = 21;
@@ -18,9 +21,12 @@ pub mod id {
     pub const DO_SET_MODE: u16 = 176;
     pub const DO_CHANGE_SPEED: u16 = 178;
     pub const DO_SET_HOME: u16 = 179;
+    pub const DO_FLIGHTTERMINATION: u16 = 185;
     pub const DO_REPOSITION: u16 = 192;
     pub const DO_PAUSE_CONTINUE: u16 = 193;
     pub const DO_SET_MISSION_CURRENT: u16 = 224;
+    pub const PREFLIGHT_CALIBRATION: u16 = 241;
+    pub const PREFLIGHT_REBOOT_SHUTDOWN: u16 = 246;
     pub const MISSION_START: u16 = 300;
     pub const COMPONENT_ARM_DISARM: u16 = 400;
     pub const GET_HOME_POSITION: u16 = 410;
@@ -74,7 +80,7 @@ fn opt(v: f32) -> Option<f64> {
 }
 
 /// A param that may be unset (NaN) but must be finite when set.
-fn opt_finite(v: f32, what: &str) -> Result<Option<f64>, Refusal> {
+pub(super) fn opt_finite(v: f32, what: &str) -> Result<Option<f64>, Refusal> {
     match opt(v) {
         Some(x) if !x.is_finite() => Err(denied(format!("{what} is not finite"))),
         o => Ok(o),
@@ -90,13 +96,13 @@ fn required(v: f32, what: &str) -> Result<f64, Refusal> {
     }
 }
 
-fn denied(text: String) -> Refusal {
+pub(super) fn denied(text: String) -> Refusal {
     (MavResult::MAV_RESULT_DENIED, Some(text))
 }
 
 /// Latitude/longitude [deg] of a command: COMMAND_INT x/y degE7 (INT32_MAX = unset), or
 /// COMMAND_LONG params 5/6 (NaN = unset). Out-of-range values are refused.
-fn lat_lon(c: &CmdIn) -> Result<(Option<f64>, Option<f64>), Refusal> {
+pub(super) fn lat_lon(c: &CmdIn) -> Result<(Option<f64>, Option<f64>), Refusal> {
     let (lat, lon) = match c.int {
         Some((x, y, _)) => (
             (x != i32::MAX).then(|| f64::from(x) * 1e-7),
@@ -163,6 +169,10 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
             }
         }
         NAV_RETURN_TO_LAUNCH => Command::ReturnToLaunch,
+        // PX4: param1 > 0.5 terminates (> 1.5 is PX4's lockdown test, terminated here too).
+        DO_FLIGHTTERMINATION => Command::FlightTermination {
+            on: required(p[0], "termination param1")? > 0.5,
+        },
         NAV_LOITER_UNLIM => Command::Hold,
         DO_PAUSE_CONTINUE => match required(p[0], "pause param1")? {
             0.0 => Command::Hold,
@@ -279,9 +289,53 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
         REQUEST_AUTOPILOT_CAPABILITIES => return Ok(Action::AutopilotVersion),
         GET_HOME_POSITION => return Ok(Action::HomePosition),
         INJECT_FAILURE => Command::InjectFailure(super::failure::request(&c.p)?),
+        PREFLIGHT_CALIBRATION => Command::Calibrate(calibration(p)?),
+        PREFLIGHT_REBOOT_SHUTDOWN => {
+            let v = required(p[0], "reboot/shutdown param1")?;
+            Command::RebootShutdown(match v {
+                0.0 => PowerAction::Nothing,
+                1.0 => PowerAction::Reboot,
+                2.0 => PowerAction::Shutdown,
+                3.0 => PowerAction::Bootloader,
+                v if (0.0..=255.0).contains(&v) && v.fract() == 0.0 => PowerAction::Other(v as u8),
+                _ => return Err(denied("reboot/shutdown param1 must be 0..3".into())),
+            })
+        }
+        DO_ORBIT => super::navmodes::orbit_command(c)?,
         _ => return Err((MavResult::MAV_RESULT_UNSUPPORTED, None)),
     };
     Ok(Action::Vehicle(cmd))
+}
+
+/// MAV_CMD_PREFLIGHT_CALIBRATION params (PX4): p1 = 1 gyro, p2 = 1 mag, p5 = 1 accel /
+/// 2 level horizon; all zero = cancel. Baro (p3), RC (p4), p5 = 4 (quick accel),
+/// airspeed / ESC (p6, p7) are not simulated: UNSUPPORTED with a reason. NaN = 0.
+fn calibration(p: &[f32; 7]) -> Result<CalibrationRequest, Refusal> {
+    // MAVSDK leaves params 6 and 7 unset (NaN): unset means 0.
+    let mut v = [0.0f64; 7];
+    for (i, x) in p.iter().enumerate() {
+        v[i] = opt_finite(*x, "calibration param")?.unwrap_or(0.0);
+    }
+    let unsupported = |what: &str| {
+        Err((
+            MavResult::MAV_RESULT_UNSUPPORTED,
+            Some(format!("[cal] {what} calibration not supported")),
+        ))
+    };
+    match v {
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0] => Ok(CalibrationRequest::Cancel),
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0] => Ok(CalibrationRequest::Gyro),
+        [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0] => Ok(CalibrationRequest::Mag),
+        [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0] => Ok(CalibrationRequest::Accel),
+        [0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0] => Ok(CalibrationRequest::Level),
+        [_, _, x, _, _, _, _] if x != 0.0 => unsupported("baro"),
+        [_, _, _, x, _, _, _] if x != 0.0 => unsupported("RC"),
+        [_, _, _, _, _, x, _] if x != 0.0 => unsupported("airspeed"),
+        [_, _, _, _, _, _, x] if x != 0.0 => unsupported("ESC"),
+        _ => Err(denied(
+            "[cal] one calibration at a time: gyro (p1), mag (p2), accel / level (p5)".into(),
+        )),
+    }
 }
 
 /// A mission sequence number param: NaN = unset, else an integer 0..65535.

@@ -164,16 +164,22 @@ impl VehicleLink {
             }
             MavMessage::MISSION_REQUEST_LIST(m) => {
                 self.mission
-                    .on_request_list(from, m.mission_type, &mut self.net, v)
+                    .on_request_list(from, m.mission_type, now_us, &mut self.net, v)
             }
             MavMessage::MISSION_REQUEST_INT(m) => {
                 self.mission
-                    .on_request(from, m.seq, true, m.mission_type, &mut self.net, v)
+                    .on_request(from, m.seq, true, m.mission_type, now_us, &mut self.net, v)
             }
-            MavMessage::MISSION_REQUEST(m) => {
-                self.mission
-                    .on_request(from, m.seq, false, m.mission_type, &mut self.net, v)
-            }
+            MavMessage::MISSION_REQUEST(m) => self.mission.on_request(
+                from,
+                m.seq,
+                false,
+                m.mission_type,
+                now_us,
+                &mut self.net,
+                v,
+            ),
+            MavMessage::MISSION_ACK(_) => self.mission.on_ack(&from),
             MavMessage::MISSION_CLEAR_ALL(m) => {
                 self.mission
                     .on_clear(from, m.mission_type, &mut self.net, v)
@@ -205,6 +211,9 @@ impl VehicleLink {
                 self.net.send_to(&from, &MavMessage::TIMESYNC(reply));
             }
             MavMessage::FILE_TRANSFER_PROTOCOL(m) => self.net.send_to(&from, &ftp_nak(&from, &m)),
+            MavMessage::HEARTBEAT(m) if m.mavtype == MavType::MAV_TYPE_GCS => {
+                v.gcs_heartbeat(now_us)
+            }
             MavMessage::MANUAL_CONTROL(m) => v.setpoint(setpoint::manual(&m), now_us),
             MavMessage::RC_CHANNELS_OVERRIDE(m) => {
                 v.setpoint(setpoint::rc_override(&m, &mut self.rc), now_us)
@@ -217,10 +226,22 @@ impl VehicleLink {
                 let sp = setpoint::global_int(&m, v.status());
                 self.offer_setpoint(from, sp, now_us, v);
             }
+            MavMessage::FOLLOW_TARGET(m) => {
+                let sp = super::navmodes::follow_target(&m);
+                self.offer_setpoint(from, sp, now_us, v);
+            }
             MavMessage::SET_ATTITUDE_TARGET(m) => {
                 let sp = setpoint::attitude(&m);
                 self.offer_setpoint(from, sp, now_us, v);
             }
+            MavMessage::LOG_REQUEST_LIST(m) => {
+                self.log_transfer.on_request_list(&from, &m, &mut self.net)
+            }
+            MavMessage::LOG_REQUEST_DATA(m) => {
+                self.log_transfer.on_request_data(&from, &m, &mut self.net)
+            }
+            MavMessage::LOG_REQUEST_END(_) => self.log_transfer.on_request_end(),
+            MavMessage::LOG_ERASE(_) => self.log_transfer.on_erase(&mut self.net),
             MavMessage::REQUEST_DATA_STREAM(m) => {
                 self.on_request_data_stream(from.chan, &m, now_us)
             }
@@ -236,7 +257,20 @@ impl VehicleLink {
         v: &mut impl VehicleApi,
     ) {
         match sp {
-            Some(sp) => v.setpoint(sp, now_us),
+            Some(sp) => match setpoint::check_range(&sp) {
+                Ok(()) => {
+                    self.warned_far_setpoint = false;
+                    v.setpoint(sp, now_us)
+                }
+                Err(why) => {
+                    // Once per run of refused setpoints (they stream at 10-50 Hz).
+                    self.stats.setpoints_dropped += 1;
+                    if !self.warned_far_setpoint {
+                        self.warned_far_setpoint = true;
+                        self.net.send_text_to(&from, 4, &why);
+                    }
+                }
+            },
             None => {
                 self.stats.setpoints_dropped += 1;
                 if !self.warned_setpoint {

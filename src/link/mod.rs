@@ -27,9 +27,16 @@
 mod commands;
 mod dispatch;
 mod failure;
+pub mod flight_log;
 mod frame;
+#[cfg(test)]
+mod frame_fuzz;
+mod inbox;
+mod log_transfer;
 mod mission;
+mod mission_download;
 mod modes;
+mod navmodes;
 mod param;
 pub mod probe;
 mod radio;
@@ -114,6 +121,14 @@ pub struct LinkStats {
     pub setpoints_dropped: u64,
     /// Peers currently receiving telemetry.
     pub peers: usize,
+    /// Peers forgotten because their socket already had the most it keeps (8).
+    pub peers_replaced: u64,
+    /// Inbound datagrams dropped at a cap (see `inbox`/`transport`): a sender's full
+    /// queue (its oldest), a sender evicted for a new one (its backlog), or too many
+    /// bytes waiting for the simulation thread (the newest).
+    pub rx_dropped: u64,
+    /// Inbound datagrams waiting their turn now (the work budget defers them).
+    pub rx_queued: usize,
 }
 
 /// A status snapshot at a fixed home, for unit tests of the translators.
@@ -152,9 +167,11 @@ pub(crate) fn test_status() -> crate::autopilot::status::VehicleStatus {
             remaining: 1.0,
             cells: 4,
         },
+        battery_level: crate::autopilot::commander::BatteryLevel::Ok,
         mission_current: 0,
         mission_count: 0,
         mission_state: MissionState::NoMission,
+        orbit: None,
         load: 0.1,
         health: crate::autopilot::sensor_checks::SensorHealth {
             gps: true,

@@ -12,6 +12,7 @@ use crate::autopilot::status::Event;
 
 use super::commands::AckCache;
 use super::frame::{self, Decoded};
+use super::log_transfer::LogTransfer;
 use super::mission::MissionProtocol;
 use super::param::ParamProtocol;
 use super::streams::{StreamTable, STREAMS};
@@ -26,12 +27,14 @@ pub struct VehicleLink {
     pub(super) acks: AckCache,
     pub(super) mission: MissionProtocol,
     pub(super) params: ParamProtocol,
+    pub(super) log_transfer: LogTransfer,
     pub(super) rc: ManualInput,
     pub(super) stats: LinkStats,
     /// (seq, total, state) of the last MISSION_CURRENT sent on change.
     pub(super) last_mission_current: Option<(u16, u16, u8)>,
-    pub(super) last_expire_us: u64,
     pub(super) warned_setpoint: bool,
+    /// A too-far setpoint was refused and reported; reset by the next accepted one.
+    pub(super) warned_far_setpoint: bool,
     /// Wall-clock arrival time of the datagram being handled (retransmission window).
     pub(super) rx_at: Instant,
     /// Injected radio failures (RC receiver, telemetry radio).
@@ -58,6 +61,7 @@ impl VehicleLink {
             acks: AckCache::default(),
             mission: MissionProtocol::default(),
             params: ParamProtocol::default(),
+            log_transfer: LogTransfer::default(),
             rc: ManualInput {
                 pitch: 0.0,
                 roll: 0.0,
@@ -66,8 +70,8 @@ impl VehicleLink {
             },
             stats: LinkStats::default(),
             last_mission_current: None,
-            last_expire_us: 0,
             warned_setpoint: false,
+            warned_far_setpoint: false,
             rx_at: Instant::now(),
             radio: Default::default(),
         })
@@ -104,10 +108,14 @@ impl VehicleLink {
 
     /// Counters.
     pub fn stats(&self) -> LinkStats {
+        let (inbox, dropped_in_flight) = self.net.rx_stats();
         LinkStats {
             msgs_out: self.net.stats.sent,
             send_dropped: self.net.stats.send_dropped,
             peers: self.net.peer_count(),
+            peers_replaced: self.net.stats.peers_replaced,
+            rx_dropped: inbox.dropped_queue_full + inbox.dropped_evicted + dropped_in_flight,
+            rx_queued: self.net.rx_queued(),
             ..self.stats
         }
     }
@@ -116,11 +124,19 @@ impl VehicleLink {
     /// message (answers go out in this call), run protocol timeouts, then send the
     /// events and the telemetry due now.
     pub fn poll(&mut self, now_us: u64, vehicle: &mut impl VehicleApi) {
-        while let Some(d) = self.net.try_recv() {
+        self.follow_flight(now_us, vehicle);
+        // Bounded: the inbox hands out datagrams only while the inbound work budget
+        // lasts (fair per sender); the rest wait for the next poll.
+        while let Some(d) = self.net.next_datagram(now_us) {
+            let mut frames = 0u64;
             for_each(&d.bytes, |dec| {
+                frames += 1;
                 self.on_frame(dec, d.chan, d.from, d.at, now_us, vehicle)
             });
+            self.net.charge(frames.saturating_sub(1));
         }
+        self.follow_flight(now_us, vehicle);
+        self.log_transfer.tick(&mut self.net);
         if self.radio.mavlink_off {
             // The telemetry radio is down: nothing leaves (events are lost, as on air).
             vehicle.take_events();
@@ -132,11 +148,20 @@ impl VehicleLink {
             self.on_event(e, vehicle, now_us);
         }
         self.mission_current_on_change(vehicle);
-        if now_us >= self.last_expire_us + 1_000_000 {
-            self.last_expire_us = now_us;
-            self.net.expire_peers(Instant::now());
-        }
         self.send_streams(now_us, vehicle);
+    }
+
+    /// Keep the flight log in step with the vehicle: a log per armed flight, frames
+    /// stamped with simulated UTC (time since boot when UTC is unknown).
+    fn follow_flight(&mut self, now_us: u64, vehicle: &impl VehicleApi) {
+        let s = vehicle.status();
+        let logs = &mut self.net.logs;
+        logs.set_time(s.utc_at_boot_us.unwrap_or(0).saturating_add(now_us));
+        match (s.armed, logs.recording()) {
+            (true, false) => logs.start(),
+            (false, true) => logs.finish(),
+            _ => {}
+        }
     }
 
     fn send_streams(&mut self, now_us: u64, vehicle: &impl VehicleApi) {

@@ -13,6 +13,8 @@ pub mod battery;
 pub mod environment;
 pub mod failures;
 pub mod ground;
+pub mod ground_effect;
+pub mod inflow;
 pub mod motor;
 pub mod noise;
 pub mod plant;

@@ -7,11 +7,12 @@
 //! Euler terms are evaluated at every RK4 stage. Nothing here allocates.
 
 use super::airframe::Airframe;
-use super::battery::{BatteryConst, BatteryState};
+use super::battery::{BatteryConst, BatteryState, SimDrain};
 use super::environment::{air_density_kg_m3, Wind};
+use super::ground_effect::{CG_HEIGHT_LANDED_M, MAX_HEIGHT_OVER_R};
 use super::motor::{MotorConst, MotorState};
 use super::rigid_body::{rk4_step_at, rot_matrix, BodyConst, BodyLoad};
-use super::rotor::{rotor_wrench, BladeConst};
+use super::rotor::{rotor_wrench, BladeConst, GroundPlane};
 
 // The plant's interface types, importable from here as well as from `world`.
 pub use super::battery::BatteryStatus;
@@ -69,8 +70,15 @@ pub struct Plant {
     wind_ned: Vec3,
     contact: GroundContact,
     wrench: RotorWrench,
+    /// Induced-inflow ratio λ of each rotor (rotor.rs / inflow.rs), the Newton warm start.
+    inflow: [f64; 4],
     accel_ned: Vec3,
     time_s: f64,
+    /// PX4 SITL's accelerated battery drain; `None` (default) = the physical pack.
+    sim_drain: Option<SimDrain>,
+    /// The autopilot's arming output as the ESCs see it (the accelerated drain runs only
+    /// while armed, as PX4's battery simulator does).
+    esc_armed: bool,
 }
 
 #[inline]
@@ -124,8 +132,11 @@ impl Plant {
                 GroundContact::Airborne
             },
             wrench: RotorWrench::default(),
+            inflow: [blade.map_or(0.0, |b| b.lambda_h); 4],
             accel_ned: Vec3::zeros(),
             time_s: 0.0,
+            sim_drain: None,
+            esc_armed: false,
         }
     }
 
@@ -158,7 +169,7 @@ impl Plant {
             self.motors = [MotorState::default(); 4];
             self.wrench = RotorWrench::default();
             self.accel_ned = Vec3::zeros();
-            self.batt_c.draw(&mut self.batt, self.batt_c.avionics_a, dt);
+            self.draw_battery(self.batt_c.avionics_a, dt);
             self.time_s += dt;
             return;
         }
@@ -209,7 +220,7 @@ impl Plant {
             w_mid = w1;
         }
         // --- battery --------------------------------------------------------------------
-        self.batt_c.draw(&mut self.batt, i_batt, dt);
+        self.draw_battery(i_batt, dt);
         // --- wind -----------------------------------------------------------------------
         self.wind_ned = self.wind.step(dt);
         // --- at rest ---------------------------------------------------------------------
@@ -231,9 +242,21 @@ impl Plant {
         // One rotation matrix for the rotors' inflow and the first RK4 stage.
         let r0 = rot_matrix(self.body.att.quaternion());
         let v_air = r0.tr_mul(&(self.body.vel_ned_m_s - self.wind_ned));
+        // Ground effect (ground_effect.rs) within reach of the ground only.
+        let cg_height_m = CG_HEIGHT_LANDED_M - self.body.pos_ned_m.z;
+        let radius_m = 0.5 * self.airframe.propeller.diameter_m;
+        let ground = (self.cfg.ground
+            && cg_height_m < MAX_HEIGHT_OVER_R * radius_m + self.airframe.arm_length_m + 0.1)
+            .then(|| GroundPlane {
+                cg_height_m,
+                down_frd: Vec3::new(r0[(2, 0)], r0[(2, 1)], r0[(2, 2)]),
+                rotor_radius_m: radius_m,
+            });
         self.wrench = rotor_wrench(
             &self.airframe.rotors,
             self.blade.as_ref(),
+            &mut self.inflow,
+            ground.as_ref(),
             &w_mid,
             &w_dot,
             &v_air,
@@ -358,6 +381,28 @@ impl Plant {
     /// [m/s] wind during the last step, world NED.
     pub fn wind_ned_m_s(&self) -> Vec3 {
         self.wind_ned
+    }
+
+    #[inline(always)]
+    fn draw_battery(&mut self, i_a: f64, dt: f64) {
+        match &self.sim_drain {
+            None => self.batt_c.draw(&mut self.batt, i_a, dt),
+            Some(d) => self
+                .batt_c
+                .draw_drained(&mut self.batt, i_a, dt, d, self.esc_armed),
+        }
+    }
+
+    /// Switch PX4 SITL's accelerated battery drain on (`Some`) or back to the physical
+    /// pack (`None`, the default; the charge drawn so far is kept).
+    pub fn set_sim_drain(&mut self, drain: Option<SimDrain>) {
+        self.sim_drain = drain;
+    }
+
+    /// The autopilot's arming output (ESC arm signal).
+    #[inline]
+    pub fn set_esc_armed(&mut self, armed: bool) {
+        self.esc_armed = armed;
     }
 
     /// Battery monitor.

@@ -9,6 +9,8 @@ use crate::autopilot::status::{Event, MissionState};
 
 /// MAV_SEVERITY_INFO.
 const INFO: u8 = 6;
+/// MAV_SEVERITY_WARNING.
+const WARNING: u8 = 4;
 
 impl Navigator {
     /// Send MISSION_ITEM_REACHED for the current item (once per visit). A NAV item first
@@ -186,7 +188,14 @@ impl Navigator {
                     }
                 }
             }
-            cmd::NAV_RETURN_TO_LAUNCH => self.start_rtl(c),
+            cmd::NAV_RETURN_TO_LAUNCH => {
+                // PX4: the mission ends here (item reached, mission finished) and the
+                // vehicle hands over to AUTO.RTL; hold until the caller switches.
+                self.reached(c);
+                self.set_state(MissionState::Complete);
+                self.rtl_handover = true;
+                self.step = Step::HoldHere;
+            }
             cmd::NAV_DELAY => {
                 let at = self.leg_from.unwrap_or_else(|| {
                     c.frame.to_geo(&guidance::braking_point(
@@ -250,6 +259,14 @@ impl Navigator {
                         }),
                         _ => None,
                     }
+                };
+                let p = match p.map(|p| (p, crate::autopilot::home_check::check_home(&p, &c.geo))) {
+                    Some((_, Err(why))) => {
+                        self.text(WARNING, format!("DO_SET_HOME: {why}"));
+                        None
+                    }
+                    Some((p, Ok(()))) => Some(p),
+                    None => None,
                 };
                 if let Some(p) = p {
                     self.pending.push(Event::HomeChanged(p));
