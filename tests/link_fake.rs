@@ -88,6 +88,10 @@ pub fn status() -> VehicleStatus {
         orbit: None,
         load: 0.1,
         geofence: Default::default(),
+        health: quadsitl::autopilot::sensor_checks::SensorHealth {
+            gps: true,
+            ..Default::default()
+        },
     }
 }
 
@@ -556,4 +560,28 @@ pub fn real_vehicle(
     };
     v.link = Some(VehicleLink::open(&lc, rt.handle()).unwrap());
     (rt, v, gcs)
+}
+
+/// [`real_vehicle`] with the simulated clock and the received frames, stepped by the
+/// test; each test file adds its own methods.
+pub struct SimBench {
+    /// Carries the link's receive task.
+    pub _rt: tokio::runtime::Runtime,
+    pub v: quadsitl::sim::vehicle::SimVehicle,
+    pub gcs: Gcs,
+    pub now_us: u64,
+    pub rx: Vec<Rx>,
+}
+
+impl SimBench {
+    pub fn open(cfg: &quadsitl::sim::config::SimConfig) -> Self {
+        let (rt, v, gcs) = real_vehicle(cfg);
+        Self {
+            _rt: rt,
+            v,
+            gcs,
+            now_us: 0,
+            rx: Vec::new(),
+        }
+    }
 }

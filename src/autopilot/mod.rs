@@ -19,6 +19,8 @@ pub mod mission;
 pub mod navigator;
 pub mod params;
 pub mod power;
+pub mod request;
+pub mod sensor_checks;
 pub mod status;
 pub mod vehicle;
 

@@ -76,6 +76,8 @@ pub fn all() -> Vec<&'static ParamDef> {
         crate::autopilot::control::PARAMS,
         crate::autopilot::navigator::PARAMS,
         crate::autopilot::failsafe::geofence::PARAMS,
+        crate::autopilot::failsafe::position::PARAMS,
+        crate::autopilot::failsafe::failure_detector::PARAMS,
         crate::autopilot::calibration::PARAMS,
         crate::autopilot::failsafe::PARAMS,
         crate::sim::sim_battery::PARAMS,

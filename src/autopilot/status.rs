@@ -132,6 +132,8 @@ pub struct VehicleStatus {
     pub orbit: Option<OrbitReport>,
     /// CPU load of this vehicle's share of the simulation, 0..1.
     pub load: f64,
+    /// Each sensor's health as the estimator's checks judge it (SYS_STATUS health bits).
+    pub health: crate::autopilot::sensor_checks::SensorHealth,
     /// Geofence state (SYS_STATUS MAV_SYS_STATUS_GEOFENCE bit).
     pub geofence: GeofenceHealth,
 }

@@ -92,6 +92,10 @@ pub struct Autopilot {
     cp: CommanderParams,
     /// Fence, rally points and the geofence monitor.
     geofence: Geofence,
+    /// Requests to the simulated world (failure injection), drained by the simulation.
+    pub(crate) world_requests: Vec<crate::autopilot::request::WorldRequest>,
+    /// Failure monitors' state (position loss, attitude failure, impact).
+    pub(crate) monitors: crate::autopilot::failsafe::Monitors,
     /// Sensor calibration worker and the offsets applied to raw samples.
     calibration: Calibration,
     correction: SensorCorrection,
@@ -147,6 +151,7 @@ impl Autopilot {
             orbit: None,
             load: 0.0,
             geofence: Default::default(),
+            health: Default::default(),
         };
         Self {
             params_generation: params.generation(),
@@ -181,6 +186,8 @@ impl Autopilot {
             battery_level: commander::BatteryLevel::Ok,
             cp,
             geofence: Geofence::default(),
+            world_requests: Vec::new(),
+            monitors: crate::autopilot::failsafe::Monitors::for_airframe(airframe),
             calibration: Calibration::default(),
             correction,
             request: None,
@@ -207,6 +214,11 @@ impl Autopilot {
             Some(corrected) => self.estimator.update(&corrected),
             None => self.estimator.update(sample),
         };
+        if sample.accel_frd_m_s2.norm_squared()
+            > crate::autopilot::failsafe::crash::IMPACT_SPECIFIC_FORCE_M_S2.powi(2)
+        {
+            self.impact_check(&sample.accel_frd_m_s2, dt_s);
+        }
         if self.params.generation() != self.params_generation {
             self.params_generation = self.params.generation();
             self.correction = SensorCorrection::from_store(&self.params);
@@ -257,7 +269,8 @@ impl Autopilot {
         self.sole_vehicle = sole;
     }
 
-    /// The plant reports a crash (an impact the airframe does not survive).
+    /// A crash (an impact the airframe does not survive, found by
+    /// [`crate::autopilot::failsafe::crash`]): motors stopped, disarmed.
     pub fn notify_crash(&mut self, impact_m_s: f64) {
         if !self.crashed {
             self.crashed = true;
@@ -304,6 +317,7 @@ impl Autopilot {
         s.battery_level = self.battery_level;
         s.load = load;
         s.geofence = self.geofence.health();
+        s.health = self.estimator.health();
         self.sync_status();
     }
 
@@ -368,6 +382,11 @@ impl Autopilot {
     /// Flight termination latched?
     pub fn terminated(&self) -> bool {
         self.terminated
+    }
+
+    /// A parameter's value.
+    pub(crate) fn param(&self, name: &str) -> f64 {
+        self.params.get(name)
     }
 
     /// [µs] simulated time of the current tick.
@@ -516,6 +535,7 @@ impl Autopilot {
         if let Some(nav) = nav {
             self.nav_set_mode(nav);
         }
+        self.monitors.descend = false;
         if mode != self.mode {
             tracing::debug!(target: "autopilot", "mode {:?} -> {:?}", self.mode, mode);
         }
@@ -530,7 +550,8 @@ impl Autopilot {
         self.text(severity::INFO, "Armed".into());
     }
 
-    fn disarm(&mut self, why: &str) {
+    pub(crate) fn disarm(&mut self, why: &str) {
+        self.monitors.descend = false;
         if self.armed {
             self.armed = false;
             self.text(severity::INFO, format!("Disarmed ({why})"));
@@ -562,6 +583,9 @@ impl Autopilot {
                 self.disarm("not taken off in time");
                 return FlightTask::Idle;
             }
+        }
+        if let Some(task) = self.descend_task() {
+            return task;
         }
         match self.mode {
             FlightMode::Offboard => {
@@ -818,6 +842,7 @@ impl VehicleApi for Autopilot {
                     Err(why) => CommandResult::Denied(why),
                 }
             }
+            Command::InjectFailure(r) => self.inject_failure(r),
             Command::FlightTermination { on } => self.termination_command(on),
             Command::SetMissionCurrent(seq) => {
                 if usize::from(seq) < self.mission.len() && self.navigator.set_current(seq) {

@@ -66,8 +66,6 @@ pub enum Action {
     AutopilotVersion,
     /// Send HOME_POSITION.
     HomePosition,
-    /// MAV_CMD_INJECT_FAILURE (refused unless SYS_FAILURE_EN = 1).
-    InjectFailure,
 }
 
 /// A refusal decided by the link itself: result and optional STATUSTEXT.
@@ -290,7 +288,7 @@ pub fn translate(c: &CmdIn, s: &VehicleStatus) -> Result<Action, Refusal> {
         }
         REQUEST_AUTOPILOT_CAPABILITIES => return Ok(Action::AutopilotVersion),
         GET_HOME_POSITION => return Ok(Action::HomePosition),
-        INJECT_FAILURE => return Ok(Action::InjectFailure),
+        INJECT_FAILURE => Command::InjectFailure(super::failure::request(&c.p)?),
         PREFLIGHT_CALIBRATION => Command::Calibrate(calibration(p)?),
         PREFLIGHT_REBOOT_SHUTDOWN => {
             let v = required(p[0], "reboot/shutdown param1")?;

@@ -563,9 +563,8 @@ impl MissionProtocol {
             );
             return;
         };
-        let current = u8::from(
-            kind_is_mission(mission_type) && v.status().mission_current + offset == seq,
-        );
+        let current =
+            u8::from(kind_is_mission(mission_type) && v.status().mission_current + offset == seq);
         let (p1, p2, p3, p4) = (
             p32(it.params[0]),
             p32(it.params[1]),

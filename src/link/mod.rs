@@ -27,6 +27,7 @@
 pub mod ardupilot;
 mod commands;
 mod dispatch;
+mod failure;
 pub mod flight_log;
 mod frame;
 #[cfg(test)]
@@ -39,6 +40,7 @@ mod modes;
 mod navmodes;
 mod param;
 pub mod probe;
+mod radio;
 mod serve_command;
 mod setpoint;
 mod streams;
@@ -187,6 +189,10 @@ pub(crate) fn test_status() -> crate::autopilot::status::VehicleStatus {
         orbit: None,
         load: 0.1,
         geofence: Default::default(),
+        health: crate::autopilot::sensor_checks::SensorHealth {
+            gps: true,
+            ..Default::default()
+        },
     }
 }
 

@@ -39,6 +39,8 @@ pub struct VehicleLink {
     pub(super) rx_at: Instant,
     /// The ArduPilot personality's state; `None` = PX4 (see `ardupilot`).
     pub(super) ap: Option<super::ardupilot::ArduState>,
+    /// Injected radio failures (RC receiver, telemetry radio).
+    pub(super) radio: super::radio::Radio,
 }
 
 impl VehicleLink {
@@ -74,6 +76,7 @@ impl VehicleLink {
             warned_far_setpoint: false,
             rx_at: Instant::now(),
             ap: None,
+            radio: Default::default(),
         })
     }
 
@@ -95,6 +98,15 @@ impl VehicleLink {
     /// True when an inbound datagram waits for [`VehicleLink::poll`]; never blocks.
     pub fn has_pending(&mut self) -> bool {
         self.net.has_pending()
+    }
+
+    /// Break or mend the radios (failure injection by the simulation): `rc_off` stops
+    /// pilot input (MANUAL_CONTROL, RC override), `mavlink_off` the whole telemetry link.
+    pub fn set_radio_failures(&mut self, rc_off: bool, mavlink_off: bool) {
+        self.radio = super::radio::Radio {
+            rc_off,
+            mavlink_off,
+        };
     }
 
     /// Counters.
@@ -129,6 +141,11 @@ impl VehicleLink {
         }
         self.follow_flight(now_us, vehicle);
         self.log_transfer.tick(&mut self.net);
+        if self.radio.mavlink_off {
+            // The telemetry radio is down: nothing leaves (events are lost, as on air).
+            vehicle.take_events();
+            return;
+        }
         self.mission.tick(now_us, &mut self.net);
         self.params_tick(vehicle);
         for e in vehicle.take_events() {

@@ -9,12 +9,18 @@
 //! simulated world's state.
 
 pub mod battery;
+pub mod crash;
 pub mod datalink;
 pub mod delay;
-pub mod manual;
+pub mod failure_detector;
 pub mod geofence;
+pub mod manual;
+#[cfg(test)]
+mod monitor_tests;
+pub mod position;
 
 use crate::autopilot::command::CommandResult;
+use crate::autopilot::control::{FlightTask, StickMode};
 use crate::autopilot::navigator::NavMode;
 use crate::autopilot::params::{ParamDef, ParamKind, ParamStore};
 use crate::autopilot::status::{FlightMode, LandedState};
@@ -158,10 +164,44 @@ pub enum FailsafeAction {
     Land,
     /// Flight termination: motors off at once, latched until reboot (PX4's "Terminate").
     Terminate,
+    /// Descend level at about the landing speed without position control (PX4's
+    /// "Descend", for a lost position); HEARTBEAT shows AUTO.LAND as PX4's does.
+    Descend,
+    /// Disarm at once, even in the air (PX4's "Disarm", e.g. lockdown after take-off).
+    Disarm,
+}
+
+/// Throttle stick of the descent in ALTCTL terms: 0.25 → about 0.67 m/s down with
+/// PX4's default MPC_Z_VEL_MAX_DN (close to MPC_LAND_SPEED).
+const DESCEND_THROTTLE: f64 = 0.25;
+
+/// State of the failure monitors.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Monitors {
+    pub(crate) position: position::PositionMonitor,
+    pub(crate) attitude: failure_detector::AttitudeMonitor,
+    /// Descending without position (until touchdown, a mode change or disarm).
+    pub(crate) descend: bool,
+    /// ([m/s] touchdown speed, [rad] touchdown tilt) the airframe survives.
+    pub(crate) crash_limits: (f64, f64),
+}
+
+impl Monitors {
+    /// Monitors for `airframe` (its crash limits).
+    pub fn for_airframe(airframe: &crate::world::Airframe) -> Self {
+        Self {
+            crash_limits: (
+                airframe.ground.crash_speed_m_s,
+                airframe.ground.crash_tilt_rad,
+            ),
+            ..Default::default()
+        }
+    }
 }
 
 impl Autopilot {
-    /// Run the monitors that poll (battery, datalink) when their 50 Hz tick is due.
+    /// Run every polling monitor (battery, datalink, geofence, position loss, attitude
+    /// failure) when their one 50 Hz tick is due.
     pub(crate) fn failsafe_checks(&mut self) {
         let now = self.now_us();
         if !self.fs_mut().due(now) {
@@ -174,6 +214,8 @@ impl Autopilot {
         self.battery_failsafe();
         self.datalink_failsafe();
         self.geofence_failsafe();
+        self.position_failsafe();
+        self.failure_detector();
     }
 
     /// Carry out a failsafe `action` for `reason`: the reason goes out as a STATUSTEXT of
@@ -188,13 +230,14 @@ impl Autopilot {
             FailsafeAction::Return if self.home().is_none() => FailsafeAction::Land,
             a => a,
         };
-        let landing = self.mode() == FlightMode::Land;
+        let landing = self.mode() == FlightMode::Land && !self.monitors.descend;
         let act = flying
             && match action {
                 FailsafeAction::Warn => false,
                 FailsafeAction::Hold | FailsafeAction::Return => !landing,
                 FailsafeAction::Land => !landing,
-                FailsafeAction::Terminate => true,
+                FailsafeAction::Terminate | FailsafeAction::Disarm => true,
+                FailsafeAction::Descend => !self.monitors.descend,
             };
         if act && self.defer_failsafe(action, sev, reason) {
             return;
@@ -205,6 +248,8 @@ impl Autopilot {
             (true, FailsafeAction::Return) => format!("{reason}: returning to launch"),
             (true, FailsafeAction::Land) => format!("{reason}: landing"),
             (true, FailsafeAction::Terminate) => format!("{reason}: flight termination"),
+            (true, FailsafeAction::Descend) => format!("{reason}: descending"),
+            (true, FailsafeAction::Disarm) => format!("{reason}: disarming"),
         };
         self.text(sev, text);
         if !act {
@@ -217,7 +262,23 @@ impl Autopilot {
             FailsafeAction::Return => self.force_mode(FlightMode::ReturnToLaunch),
             FailsafeAction::Land => self.force_mode(FlightMode::Land),
             FailsafeAction::Terminate => self.terminate(),
+            FailsafeAction::Disarm => self.disarm("failsafe"),
+            FailsafeAction::Descend => {
+                self.force_mode(FlightMode::Land);
+                self.monitors.descend = true;
+            }
         }
+    }
+
+    /// The descent task while descending without position, else `None`.
+    pub(crate) fn descend_task(&self) -> Option<FlightTask> {
+        self.monitors.descend.then_some(FlightTask::Manual {
+            roll: 0.0,
+            pitch: 0.0,
+            yaw: 0.0,
+            throttle: DESCEND_THROTTLE,
+            mode: StickMode::Altitude,
+        })
     }
 
     /// Enter a failsafe mode without the commander's request checks.
