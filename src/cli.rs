@@ -30,6 +30,29 @@ enum Commands {
     Mission(MissionCmd),
     /// Measure the simulation's own speed.
     Bench(BenchArgs),
+    /// Fly many seeded missions from a TOML spec in parallel; one Parquet row per run.
+    Campaign(CampaignCliArgs),
+}
+
+#[derive(Args, Debug)]
+struct CampaignCliArgs {
+    /// Campaign spec (TOML; see campaigns/ and docs/mavlink.md "Campaigns").
+    spec: PathBuf,
+    /// Results file (Parquet), one row per run.
+    #[arg(long)]
+    out: PathBuf,
+    /// Fly only runs with run % N == K - 1 (1 <= K <= N), for a distributed driver.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Worker threads (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    jobs: usize,
+    /// Continue a stopped campaign: keep the runs already in --out, fly the rest.
+    #[arg(long)]
+    resume: bool,
+    /// Also write the summary as JSON here.
+    #[arg(long)]
+    summary_json: Option<PathBuf>,
 }
 
 /// Options shared by `run` and `fly`.
@@ -91,6 +114,9 @@ struct FlyArgs {
     /// Write the ground-truth state (every 10 ms) to this CSV file.
     #[arg(long)]
     state_log: Option<PathBuf>,
+    /// Set a parameter before arming (repeatable), e.g. --param MPC_XY_CRUISE=4.
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    params: Vec<String>,
 }
 
 #[derive(Args, Debug)]
@@ -172,10 +198,16 @@ pub fn main() -> ExitCode {
     // The default simulated UTC start is the host clock now, at process start.
     quadsitl::sim::clock::host_utc_at_start_us();
     let cli = Cli::parse();
+    // A campaign's thousands of flights would drown the progress in per-flight info lines.
+    let default_level = if matches!(cli.command, Commands::Campaign(_)) {
+        "warn"
+    } else {
+        "info"
+    };
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default_level)),
         )
         .with_writer(std::io::stderr)
         .init();
@@ -186,6 +218,46 @@ pub fn main() -> ExitCode {
         Commands::Airframe(AirframeCmd::Show { name, json }) => cmd_airframe_show(&name, json),
         Commands::Mission(MissionCmd::Check { file, write }) => cmd_mission_check(&file, write),
         Commands::Bench(a) => cmd_bench(a),
+        Commands::Campaign(a) => cmd_campaign(a),
+    }
+}
+
+fn cmd_campaign(a: CampaignCliArgs) -> ExitCode {
+    use quadsitl::campaign::{self, CampaignEnd, Shard};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let shard = match a.shard.as_deref().map(Shard::parse).transpose() {
+        Ok(s) => s.unwrap_or(Shard::ALL),
+        Err(e) => return fail(e),
+    };
+    // Ctrl-C: the runs in flight finish and everything flown is written; a second one
+    // exits at once (the last 30 s checkpoint is on disk).
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    if let Err(e) = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+        eprintln!("campaign: stopping after the runs in flight (Ctrl-C again to quit now)");
+    }) {
+        tracing::warn!("Ctrl-C handler: {e}");
+    }
+    let args = campaign::CampaignArgs {
+        spec: a.spec,
+        out: a.out,
+        shard,
+        jobs: a.jobs,
+        resume: a.resume,
+        summary_json: a.summary_json,
+    };
+    match campaign::run(&args, stop) {
+        CampaignEnd::Done => ExitCode::SUCCESS,
+        CampaignEnd::Interrupted => ExitCode::from(130),
+        CampaignEnd::BadSpec(e) => fail(e),
+        CampaignEnd::Error(e) => {
+            eprintln!("quadsitl: error: {e}");
+            ExitCode::from(1)
+        }
     }
 }
 
@@ -336,9 +408,17 @@ fn cmd_fly(a: FlyArgs) -> ExitCode {
         },
         None => None,
     };
+    let mut params = Vec::new();
+    for p in &a.params {
+        match p.split_once('=').map(|(n, v)| (n.trim(), v.trim().parse::<f64>())) {
+            Some((n, Ok(v))) if !n.is_empty() => params.push((n.to_string(), v)),
+            _ => return fail(format!("--param {p:?}: expected NAME=NUMBER")),
+        }
+    }
     let opts = quadsitl::sim::fly::FlyOptions {
         timeout_s: a.timeout,
         state_log,
+        params,
     };
     match quadsitl::sim::fly::fly(&cfg, file.items, file.numbers, opts) {
         Ok(report) => {

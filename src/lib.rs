@@ -23,6 +23,7 @@
 //! Dependencies point down only: `cli → sim → link → autopilot → world`.
 
 pub mod autopilot;
+pub mod campaign;
 pub mod geo;
 pub mod link;
 pub mod sim;

@@ -57,6 +57,8 @@ pub struct FlyOptions {
     pub timeout_s: f64,
     /// Write the ground-truth state every 10 ms of sim time here (for determinism checks).
     pub state_log: Option<Box<dyn Write>>,
+    /// Parameters set (NAME, value) before arming, as a ground station would.
+    pub params: Vec<(String, f64)>,
 }
 
 /// A polyline segment `a → b` with what the per-step distance needs precomputed.
@@ -103,6 +105,11 @@ pub fn fly(
     let wall_start = Instant::now();
     let mut v = SimVehicle::new(&cfg.airframe, cfg.home, cfg.plant_config(0), cfg.sysid);
     v.autopilot.set_utc_start_us(cfg.utc_start_us);
+    for (name, value) in &opts.params {
+        v.autopilot
+            .set_param(name, *value)
+            .map_err(|e| format!("--param {name}={value}: {e}"))?;
+    }
     if let Err((seq, e)) = v.autopilot.replace_mission(items.clone()) {
         let n = numbers
             .get(usize::from(seq))
