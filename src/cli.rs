@@ -410,7 +410,10 @@ fn cmd_fly(a: FlyArgs) -> ExitCode {
     };
     let mut params = Vec::new();
     for p in &a.params {
-        match p.split_once('=').map(|(n, v)| (n.trim(), v.trim().parse::<f64>())) {
+        match p
+            .split_once('=')
+            .map(|(n, v)| (n.trim(), v.trim().parse::<f64>()))
+        {
             Some((n, Ok(v))) if !n.is_empty() => params.push((n.to_string(), v)),
             _ => return fail(format!("--param {p:?}: expected NAME=NUMBER")),
         }

@@ -27,7 +27,10 @@ impl Shard {
     pub fn parse(s: &str) -> Result<Shard, String> {
         let bad = || format!("--shard {s:?}: expected K/N with 1 <= K <= N, e.g. 1/4");
         let (k, n) = s.split_once('/').ok_or_else(bad)?;
-        let (k, n): (u64, u64) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        let (k, n): (u64, u64) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
         if n == 0 || k == 0 || k > n {
             return Err(bad());
         }
@@ -83,7 +86,10 @@ pub fn run(a: &CampaignArgs, stop: Arc<AtomicBool>) -> CampaignEnd {
             Err(e) => return CampaignEnd::Error(format!("--resume: {e}")),
         }
     } else if a.out.exists() && !a.resume {
-        tracing::info!("{} exists: overwriting (use --resume to continue it)", a.out.display());
+        tracing::info!(
+            "{} exists: overwriting (use --resume to continue it)",
+            a.out.display()
+        );
     }
     let done: std::collections::HashSet<u64> = rows.iter().map(|r| r.inputs.run).collect();
     let todo: Vec<u64> = (0..spec.runs())
@@ -91,7 +97,11 @@ pub fn run(a: &CampaignArgs, stop: Arc<AtomicBool>) -> CampaignEnd {
         .collect();
     let expected = (0..spec.runs()).filter(|r| a.shard.contains(*r)).count() as u64;
     if !done.is_empty() {
-        eprintln!("campaign: resuming, {} runs already in {}", done.len(), a.out.display());
+        eprintln!(
+            "campaign: resuming, {} runs already in {}",
+            done.len(),
+            a.out.display()
+        );
     }
     let write = |rows: &[results::RunRow]| -> Result<(), String> {
         let mut sorted = rows.to_vec();
@@ -112,14 +122,19 @@ pub fn run(a: &CampaignArgs, stop: Arc<AtomicBool>) -> CampaignEnd {
     println!("results: {}", a.out.display());
     if let Some(p) = &a.summary_json {
         let json = serde_json::to_string_pretty(&s).map_err(|e| e.to_string());
-        if let Err(e) = json.and_then(|j| std::fs::write(p, j + "\n").map_err(|e| format!("{}: {e}", p.display()))) {
+        if let Err(e) = json
+            .and_then(|j| std::fs::write(p, j + "\n").map_err(|e| format!("{}: {e}", p.display())))
+        {
             return CampaignEnd::Error(e);
         }
     }
     if complete {
         CampaignEnd::Done
     } else {
-        eprintln!("campaign: stopped; {} of {expected} runs written; continue with --resume", rows.len());
+        eprintln!(
+            "campaign: stopped; {} of {expected} runs written; continue with --resume",
+            rows.len()
+        );
         CampaignEnd::Interrupted
     }
 }

@@ -15,6 +15,7 @@ use parquet::file::writer::SerializedFileWriter;
 use parquet::record::Field;
 
 use super::spec::RunInputs;
+use crate::sim::fly::FlyReport;
 
 /// Key of the spec fingerprint in the file's key-value metadata.
 pub const META_SPEC: &str = "quadsitl.campaign.spec_fnv1a64";
@@ -56,29 +57,12 @@ impl Outcome {
     }
 }
 
-/// One run's row.
+/// One run's row: its inputs, the outcome, the `fly` report and the re-fly command.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunRow {
     pub inputs: RunInputs,
     pub outcome: Outcome,
-    pub completed: bool,
-    pub landed: bool,
-    pub crashed: bool,
-    pub sim_time_s: f64,
-    pub wall_time_s: f64,
-    pub realtime_factor: f64,
-    pub distance_m: f64,
-    pub max_cross_track_m: f64,
-    pub rms_cross_track_m: f64,
-    pub max_alt_error_m: f64,
-    pub items_reached: Vec<i32>,
-    pub waypoint_miss_m: Vec<f64>,
-    pub battery_used_pct: f64,
-    pub final_lat_deg: f64,
-    pub final_lon_deg: f64,
-    pub final_alt_amsl_m: f64,
-    pub landing_error_m: f64,
-    pub failure: Option<String>,
+    pub report: FlyReport,
     /// The `quadsitl fly …` command that re-flies this run alone.
     pub command: String,
 }
@@ -132,10 +116,22 @@ fn columns(rows: &[RunRow], param_names: &[String]) -> Vec<(String, Col)> {
     let f = |g: fn(&RunRow) -> f64| Col::F64(rows.iter().map(g).collect());
     let b = |g: fn(&RunRow) -> bool| Col::Bool(rows.iter().map(g).collect());
     let mut c = vec![
-        ("run".to_string(), Col::I64(rows.iter().map(|r| r.inputs.run as i64).collect())),
-        ("mission".into(), Col::Str(rows.iter().map(|r| r.inputs.mission.clone()).collect())),
-        ("airframe".into(), Col::Str(rows.iter().map(|r| r.inputs.airframe.clone()).collect())),
-        ("seed".into(), Col::I64(rows.iter().map(|r| r.inputs.seed as i64).collect())),
+        (
+            "run".to_string(),
+            Col::I64(rows.iter().map(|r| r.inputs.run as i64).collect()),
+        ),
+        (
+            "mission".into(),
+            Col::Str(rows.iter().map(|r| r.inputs.mission.clone()).collect()),
+        ),
+        (
+            "airframe".into(),
+            Col::Str(rows.iter().map(|r| r.inputs.airframe.clone()).collect()),
+        ),
+        (
+            "seed".into(),
+            Col::I64(rows.iter().map(|r| r.inputs.seed as i64).collect()),
+        ),
         ("wind_speed_m_s".into(), f(|r| r.inputs.wind_speed_m_s)),
         ("wind_from_deg".into(), f(|r| r.inputs.wind_from_deg)),
         ("gust_m_s".into(), f(|r| r.inputs.gust_m_s)),
@@ -143,52 +139,107 @@ fn columns(rows: &[RunRow], param_names: &[String]) -> Vec<(String, Col)> {
     for (i, p) in param_names.iter().enumerate() {
         c.push((
             format!("param_{p}"),
-            Col::F64(rows.iter().map(|r| r.inputs.params.get(i).copied().unwrap_or(0.0)).collect()),
+            Col::F64(
+                rows.iter()
+                    .map(|r| r.inputs.params.get(i).copied().unwrap_or(0.0))
+                    .collect(),
+            ),
         ));
     }
     c.extend([
-        ("outcome".to_string(), Col::Str(rows.iter().map(|r| r.outcome.as_str().to_string()).collect())),
-        ("completed".into(), b(|r| r.completed)),
-        ("landed".into(), b(|r| r.landed)),
-        ("crashed".into(), b(|r| r.crashed)),
-        ("sim_time_s".into(), f(|r| r.sim_time_s)),
-        ("wall_time_s".into(), f(|r| r.wall_time_s)),
-        ("realtime_factor".into(), f(|r| r.realtime_factor)),
-        ("distance_m".into(), f(|r| r.distance_m)),
-        ("max_cross_track_m".into(), f(|r| r.max_cross_track_m)),
-        ("rms_cross_track_m".into(), f(|r| r.rms_cross_track_m)),
-        ("max_alt_error_m".into(), f(|r| r.max_alt_error_m)),
-        ("items_reached".into(), Col::ListI32(rows.iter().map(|r| r.items_reached.clone()).collect())),
-        ("waypoint_miss_m".into(), Col::ListF64(rows.iter().map(|r| r.waypoint_miss_m.clone()).collect())),
-        ("battery_used_pct".into(), f(|r| r.battery_used_pct)),
-        ("final_lat_deg".into(), f(|r| r.final_lat_deg)),
-        ("final_lon_deg".into(), f(|r| r.final_lon_deg)),
-        ("final_alt_amsl_m".into(), f(|r| r.final_alt_amsl_m)),
-        ("landing_error_m".into(), f(|r| r.landing_error_m)),
-        ("failure".into(), Col::OptStr(rows.iter().map(|r| r.failure.clone()).collect())),
-        ("command".into(), Col::Str(rows.iter().map(|r| r.command.clone()).collect())),
+        (
+            "outcome".to_string(),
+            Col::Str(
+                rows.iter()
+                    .map(|r| r.outcome.as_str().to_string())
+                    .collect(),
+            ),
+        ),
+        ("completed".into(), b(|r| r.report.completed)),
+        ("landed".into(), b(|r| r.report.landed)),
+        ("crashed".into(), b(|r| r.report.crashed)),
+        ("sim_time_s".into(), f(|r| r.report.sim_time_s)),
+        ("wall_time_s".into(), f(|r| r.report.wall_time_s)),
+        ("realtime_factor".into(), f(|r| r.report.realtime_factor)),
+        ("distance_m".into(), f(|r| r.report.distance_m)),
+        (
+            "max_cross_track_m".into(),
+            f(|r| r.report.max_cross_track_m),
+        ),
+        (
+            "rms_cross_track_m".into(),
+            f(|r| r.report.rms_cross_track_m),
+        ),
+        ("max_alt_error_m".into(), f(|r| r.report.max_alt_error_m)),
+        (
+            "items_reached".into(),
+            Col::ListI32(
+                rows.iter()
+                    .map(|r| r.report.items_reached.iter().map(|i| *i as i32).collect())
+                    .collect(),
+            ),
+        ),
+        (
+            "waypoint_miss_m".into(),
+            Col::ListF64(
+                rows.iter()
+                    .map(|r| r.report.waypoint_miss_m.clone())
+                    .collect(),
+            ),
+        ),
+        ("battery_used_pct".into(), f(|r| r.report.battery_used_pct)),
+        ("final_lat_deg".into(), f(|r| r.report.final_position[0])),
+        ("final_lon_deg".into(), f(|r| r.report.final_position[1])),
+        ("final_alt_amsl_m".into(), f(|r| r.report.final_position[2])),
+        ("landing_error_m".into(), f(|r| r.report.landing_error_m)),
+        (
+            "failure".into(),
+            Col::OptStr(rows.iter().map(|r| r.report.failure.clone()).collect()),
+        ),
+        (
+            "command".into(),
+            Col::Str(rows.iter().map(|r| r.command.clone()).collect()),
+        ),
     ]);
     c
 }
 
 /// Write `rows` (sorted by run) to `path` atomically: a temporary file beside it, renamed
 /// over it, so an interrupted write never leaves a broken results file.
-pub fn write(path: &Path, rows: &[RunRow], param_names: &[String], fingerprint: u64) -> Result<(), String> {
+pub fn write(
+    path: &Path,
+    rows: &[RunRow],
+    param_names: &[String],
+    fingerprint: u64,
+) -> Result<(), String> {
     let tmp = path.with_extension("parquet.partial");
-    write_to(&tmp, rows, param_names, fingerprint).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    write_to(&tmp, rows, param_names, fingerprint)
+        .map_err(|e| format!("{}: {e}", tmp.display()))?;
     std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-fn write_to(path: &Path, rows: &[RunRow], param_names: &[String], fingerprint: u64) -> parquet::errors::Result<()> {
+fn write_to(
+    path: &Path,
+    rows: &[RunRow],
+    param_names: &[String],
+    fingerprint: u64,
+) -> parquet::errors::Result<()> {
     let cols = columns(rows, param_names);
-    let schema: String = cols.iter().map(|(n, c)| c.schema(n)).collect::<Vec<_>>().join("\n  ");
+    let schema: String = cols
+        .iter()
+        .map(|(n, c)| c.schema(n))
+        .collect::<Vec<_>>()
+        .join("\n  ");
     let schema = Arc::new(parquet::schema::parser::parse_message_type(&format!(
         "message campaign {{\n  {schema}\n}}"
     ))?);
     let props = Arc::new(
         WriterProperties::builder()
             .set_dictionary_enabled(false)
-            .set_key_value_metadata(Some(vec![KeyValue::new(META_SPEC.to_string(), format!("{fingerprint:016x}"))]))
+            .set_key_value_metadata(Some(vec![KeyValue::new(
+                META_SPEC.to_string(),
+                format!("{fingerprint:016x}"),
+            )]))
             .build(),
     );
     let mut w = SerializedFileWriter::new(File::create(path)?, schema, props)?;
@@ -196,24 +247,33 @@ fn write_to(path: &Path, rows: &[RunRow], param_names: &[String], fingerprint: u
     let mut it = cols.iter();
     while let Some(mut cw) = rg.next_column()? {
         let Some((_, col)) = it.next() else { break };
-        let bytes = |v: &[String]| v.iter().map(|s| ByteArray::from(s.as_str())).collect::<Vec<_>>();
+        let bytes = |v: &[String]| {
+            v.iter()
+                .map(|s| ByteArray::from(s.as_str()))
+                .collect::<Vec<_>>()
+        };
         match col {
             Col::I64(v) => cw.typed::<Int64Type>().write_batch(v, None, None)?,
             Col::F64(v) => cw.typed::<DoubleType>().write_batch(v, None, None)?,
             Col::Bool(v) => cw.typed::<BoolType>().write_batch(v, None, None)?,
-            Col::Str(v) => cw.typed::<ByteArrayType>().write_batch(&bytes(v), None, None)?,
+            Col::Str(v) => cw
+                .typed::<ByteArrayType>()
+                .write_batch(&bytes(v), None, None)?,
             Col::OptStr(v) => {
                 let present: Vec<String> = v.iter().flatten().cloned().collect();
                 let def: Vec<i16> = v.iter().map(|x| i16::from(x.is_some())).collect();
-                cw.typed::<ByteArrayType>().write_batch(&bytes(&present), Some(&def), None)?
+                cw.typed::<ByteArrayType>()
+                    .write_batch(&bytes(&present), Some(&def), None)?
             }
             Col::ListI32(v) => {
                 let (vals, def, rep) = list_levels(v);
-                cw.typed::<Int32Type>().write_batch(&vals, Some(&def), Some(&rep))?
+                cw.typed::<Int32Type>()
+                    .write_batch(&vals, Some(&def), Some(&rep))?
             }
             Col::ListF64(v) => {
                 let (vals, def, rep) = list_levels(v);
-                cw.typed::<DoubleType>().write_batch(&vals, Some(&def), Some(&rep))?
+                cw.typed::<DoubleType>()
+                    .write_batch(&vals, Some(&def), Some(&rep))?
             }
         };
         cw.close()?;
@@ -244,7 +304,12 @@ pub fn read(path: &Path, param_names: &[String]) -> Result<(Vec<RunRow>, Option<
         for (name, f) in row.get_column_iter() {
             fields.insert(name.as_str(), f);
         }
-        let miss = |n: &str| format!("{}: column {n} missing or of the wrong type", path.display());
+        let miss = |n: &str| {
+            format!(
+                "{}: column {n} missing or of the wrong type",
+                path.display()
+            )
+        };
         let num = |n: &str| -> Result<f64, String> {
             match fields.get(n) {
                 Some(Field::Double(x)) => Ok(*x),
@@ -300,27 +365,35 @@ pub fn read(path: &Path, param_names: &[String]) -> Result<(Vec<RunRow>, Option<
                     .map(|p| num(&format!("param_{p}")))
                     .collect::<Result<_, _>>()?,
             },
-            outcome: Outcome::parse(&outcome).ok_or_else(|| format!("{}: unknown outcome {outcome:?}", path.display()))?,
-            completed: boolean("completed")?,
-            landed: boolean("landed")?,
-            crashed: boolean("crashed")?,
-            sim_time_s: num("sim_time_s")?,
-            wall_time_s: num("wall_time_s")?,
-            realtime_factor: num("realtime_factor")?,
-            distance_m: num("distance_m")?,
-            max_cross_track_m: num("max_cross_track_m")?,
-            rms_cross_track_m: num("rms_cross_track_m")?,
-            max_alt_error_m: num("max_alt_error_m")?,
-            items_reached: list("items_reached")?.into_iter().map(|x| x as i32).collect(),
-            waypoint_miss_m: list("waypoint_miss_m")?,
-            battery_used_pct: num("battery_used_pct")?,
-            final_lat_deg: num("final_lat_deg")?,
-            final_lon_deg: num("final_lon_deg")?,
-            final_alt_amsl_m: num("final_alt_amsl_m")?,
-            landing_error_m: num("landing_error_m")?,
-            failure: match fields.get("failure") {
-                Some(Field::Str(s)) => Some(s.clone()),
-                _ => None,
+            outcome: Outcome::parse(&outcome)
+                .ok_or_else(|| format!("{}: unknown outcome {outcome:?}", path.display()))?,
+            report: FlyReport {
+                completed: boolean("completed")?,
+                landed: boolean("landed")?,
+                crashed: boolean("crashed")?,
+                sim_time_s: num("sim_time_s")?,
+                wall_time_s: num("wall_time_s")?,
+                realtime_factor: num("realtime_factor")?,
+                distance_m: num("distance_m")?,
+                max_cross_track_m: num("max_cross_track_m")?,
+                rms_cross_track_m: num("rms_cross_track_m")?,
+                max_alt_error_m: num("max_alt_error_m")?,
+                items_reached: list("items_reached")?
+                    .into_iter()
+                    .map(|x| x as u32)
+                    .collect(),
+                waypoint_miss_m: list("waypoint_miss_m")?,
+                battery_used_pct: num("battery_used_pct")?,
+                final_position: [
+                    num("final_lat_deg")?,
+                    num("final_lon_deg")?,
+                    num("final_alt_amsl_m")?,
+                ],
+                landing_error_m: num("landing_error_m")?,
+                failure: match fields.get("failure") {
+                    Some(Field::Str(s)) => Some(s.clone()),
+                    _ => None,
+                },
             },
             command: string("command")?,
         });
@@ -332,7 +405,7 @@ pub fn read(path: &Path, param_names: &[String]) -> Result<(Vec<RunRow>, Option<
 pub(crate) mod tests {
     use super::*;
 
-    pub(crate) fn row(run: u64, items: Vec<i32>, failure: Option<&str>) -> RunRow {
+    pub(crate) fn row(run: u64, items: Vec<u32>, failure: Option<&str>) -> RunRow {
         RunRow {
             inputs: RunInputs {
                 run,
@@ -344,25 +417,29 @@ pub(crate) mod tests {
                 gust_m_s: 0.25,
                 params: vec![4.5],
             },
-            outcome: if failure.is_some() { Outcome::Crashed } else { Outcome::Completed },
-            completed: failure.is_none(),
-            landed: true,
-            crashed: failure.is_some(),
-            sim_time_s: 100.0 + run as f64,
-            wall_time_s: 0.1,
-            realtime_factor: 1000.0,
-            distance_m: 1.0,
-            max_cross_track_m: 2.0,
-            rms_cross_track_m: 0.5,
-            max_alt_error_m: 0.3,
-            waypoint_miss_m: items.iter().map(|i| f64::from(*i) / 10.0).collect(),
-            items_reached: items,
-            battery_used_pct: 12.0,
-            final_lat_deg: 44.0,
-            final_lon_deg: 20.0,
-            final_alt_amsl_m: 295.0,
-            landing_error_m: 0.2,
-            failure: failure.map(str::to_string),
+            outcome: if failure.is_some() {
+                Outcome::Crashed
+            } else {
+                Outcome::Completed
+            },
+            report: FlyReport {
+                completed: failure.is_none(),
+                landed: true,
+                crashed: failure.is_some(),
+                sim_time_s: 100.0 + run as f64,
+                wall_time_s: 0.1,
+                realtime_factor: 1000.0,
+                distance_m: 1.0,
+                max_cross_track_m: 2.0,
+                rms_cross_track_m: 0.5,
+                max_alt_error_m: 0.3,
+                waypoint_miss_m: items.iter().map(|i| f64::from(*i) / 10.0).collect(),
+                items_reached: items,
+                battery_used_pct: 12.0,
+                final_position: [44.0, 20.0, 295.0],
+                landing_error_m: 0.2,
+                failure: failure.map(str::to_string),
+            },
             command: "quadsitl fly m.plan".into(),
         }
     }
@@ -372,7 +449,11 @@ pub(crate) mod tests {
         let dir = std::env::temp_dir().join(format!("quadsitl-results-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("r.parquet");
-        let rows = vec![row(0, vec![1, 2, 3], None), row(1, vec![], Some("vehicle crashed")), row(2, vec![5], None)];
+        let rows = vec![
+            row(0, vec![1, 2, 3], None),
+            row(1, vec![], Some("vehicle crashed")),
+            row(2, vec![5], None),
+        ];
         let names = vec!["MPC_XY_CRUISE".to_string()];
         write(&path, &rows, &names, 0xabc).unwrap();
         let (back, fp) = read(&path, &names).unwrap();

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use super::results::{Outcome, RunRow};
 use super::spec::{RunInputs, Spec};
 use crate::sim::config::{parse_wind, SimConfig};
-use crate::sim::fly::{fly, FlyOptions};
+use crate::sim::fly::{fly, FlyOptions, FlyReport};
 
 /// The `quadsitl fly …` command that flies `r` alone (the same flight, bit for bit).
 pub fn fly_command(spec: &Spec, r: &RunInputs) -> String {
@@ -40,7 +40,10 @@ fn sim_config(spec: &Spec, r: &RunInputs) -> Result<SimConfig, String> {
         cfg.home = h;
     }
     // The same parser as `--wind`, so the re-fly command gives the same wind bit for bit.
-    cfg.wind = parse_wind(&format!("{},{},{}", r.wind_speed_m_s, r.wind_from_deg, r.gust_m_s))?;
+    cfg.wind = parse_wind(&format!(
+        "{},{},{}",
+        r.wind_speed_m_s, r.wind_from_deg, r.gust_m_s
+    ))?;
     cfg.seed = r.seed;
     cfg.speedup = 0.0;
     cfg.physics_hz = spec.physics_hz;
@@ -59,18 +62,23 @@ pub fn fly_one(spec: &Spec, r: RunInputs) -> RunRow {
         let opts = FlyOptions {
             timeout_s: spec.timeout_s,
             state_log: None,
-            params: spec.param_names.iter().cloned().zip(r.params.iter().copied()).collect(),
+            params: spec
+                .param_names
+                .iter()
+                .cloned()
+                .zip(r.params.iter().copied())
+                .collect(),
         };
         fly(&cfg, m.items.clone(), m.numbers.clone(), opts)
     });
     match result {
-        Ok(rep) => {
-            let outcome = if rep.completed && rep.landed {
+        Ok(report) => {
+            let outcome = if report.completed && report.landed {
                 Outcome::Completed
-            } else if rep.crashed {
+            } else if report.crashed {
                 Outcome::Crashed
             } else {
-                match rep.failure.as_deref() {
+                match report.failure.as_deref() {
                     Some(f) if f.starts_with("timeout") => Outcome::TimedOut,
                     Some(f) if f.starts_with("disarmed before") => Outcome::Failsafe,
                     _ => Outcome::Failed,
@@ -79,48 +87,32 @@ pub fn fly_one(spec: &Spec, r: RunInputs) -> RunRow {
             RunRow {
                 inputs: r,
                 outcome,
-                completed: rep.completed,
-                landed: rep.landed,
-                crashed: rep.crashed,
-                sim_time_s: rep.sim_time_s,
-                wall_time_s: rep.wall_time_s,
-                realtime_factor: rep.realtime_factor,
-                distance_m: rep.distance_m,
-                max_cross_track_m: rep.max_cross_track_m,
-                rms_cross_track_m: rep.rms_cross_track_m,
-                max_alt_error_m: rep.max_alt_error_m,
-                items_reached: rep.items_reached.iter().map(|i| *i as i32).collect(),
-                waypoint_miss_m: rep.waypoint_miss_m,
-                battery_used_pct: rep.battery_used_pct,
-                final_lat_deg: rep.final_position[0],
-                final_lon_deg: rep.final_position[1],
-                final_alt_amsl_m: rep.final_position[2],
-                landing_error_m: rep.landing_error_m,
-                failure: rep.failure,
+                report,
                 command,
             }
         }
+        // Not flown (e.g. a parameter refused): every figure 0, the reason in `failure`.
         Err(e) => RunRow {
             inputs: r,
             outcome: Outcome::Failed,
-            completed: false,
-            landed: false,
-            crashed: false,
-            sim_time_s: 0.0,
-            wall_time_s: 0.0,
-            realtime_factor: 0.0,
-            distance_m: 0.0,
-            max_cross_track_m: 0.0,
-            rms_cross_track_m: 0.0,
-            max_alt_error_m: 0.0,
-            items_reached: Vec::new(),
-            waypoint_miss_m: Vec::new(),
-            battery_used_pct: 0.0,
-            final_lat_deg: 0.0,
-            final_lon_deg: 0.0,
-            final_alt_amsl_m: 0.0,
-            landing_error_m: 0.0,
-            failure: Some(e),
+            report: FlyReport {
+                completed: false,
+                landed: false,
+                crashed: false,
+                sim_time_s: 0.0,
+                wall_time_s: 0.0,
+                realtime_factor: 0.0,
+                distance_m: 0.0,
+                max_cross_track_m: 0.0,
+                rms_cross_track_m: 0.0,
+                max_alt_error_m: 0.0,
+                items_reached: Vec::new(),
+                waypoint_miss_m: Vec::new(),
+                battery_used_pct: 0.0,
+                final_position: [0.0; 3],
+                landing_error_m: 0.0,
+                failure: Some(e),
+            },
             command,
         },
     }
@@ -151,13 +143,24 @@ impl Progress {
             b
         });
         let now = Instant::now();
-        Progress { bar, total, done: 0, failures: 0, start: now, last_line: now }
+        Progress {
+            bar,
+            total,
+            done: 0,
+            failures: 0,
+            start: now,
+            last_line: now,
+        }
     }
 
     fn line(&self) -> String {
         let t = self.start.elapsed().as_secs_f64();
         let rate = if t > 0.0 { self.done as f64 / t } else { 0.0 };
-        let eta = if rate > 0.0 { (self.total - self.done) as f64 / rate } else { f64::INFINITY };
+        let eta = if rate > 0.0 {
+            (self.total - self.done) as f64 / rate
+        } else {
+            f64::INFINITY
+        };
         format!(
             "campaign: {}/{} runs, {} failures, {:.1} runs/s, ETA {:.0} s",
             self.done, self.total, self.failures, rate, eta
@@ -208,12 +211,14 @@ pub fn fly_all(
     std::thread::scope(|s| -> Result<(), String> {
         s.spawn(move || {
             pool.install(|| {
-                todo.par_iter().with_max_len(1).for_each_with(tx, |tx, &run| {
-                    if stop.load(Ordering::Relaxed) {
-                        return;
-                    }
-                    let _ = tx.send(fly_one(spec, spec.inputs(run)));
-                });
+                todo.par_iter()
+                    .with_max_len(1)
+                    .for_each_with(tx, |tx, &run| {
+                        if stop.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        let _ = tx.send(fly_one(spec, spec.inputs(run)));
+                    });
             });
         });
         for row in rx {

@@ -142,9 +142,17 @@ pub struct Spec {
     pub airframes: BTreeMap<String, Airframe>,
 }
 
+/// One table of the spec: the top level, `[grid]` or `[random]` (the same keys, so one
+/// struct; serde's `flatten` would lose the spans). The settings and the nested tables
+/// are allowed at the top level only.
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
-struct RawFactors {
+struct RawTable {
+    random_seed: Option<Spanned<toml::Value>>,
+    draws: Option<Spanned<toml::Value>>,
+    timeout_s: Option<Spanned<toml::Value>>,
+    start_time: Option<Spanned<toml::Value>>,
+    physics_hz: Option<Spanned<toml::Value>>,
     mission: Option<Spanned<toml::Value>>,
     airframe: Option<Spanned<toml::Value>>,
     seed: Option<Spanned<toml::Value>>,
@@ -156,31 +164,8 @@ struct RawFactors {
     // In the issue, but not supported by the engine's `fly` on main: rejected by name.
     failures: Option<Spanned<toml::Value>>,
     sensors: Option<Spanned<toml::Value>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawSpec {
-    random_seed: Option<Spanned<toml::Value>>,
-    draws: Option<Spanned<toml::Value>>,
-    timeout_s: Option<Spanned<toml::Value>>,
-    start_time: Option<Spanned<toml::Value>>,
-    physics_hz: Option<Spanned<toml::Value>>,
-    // The fixed factors (serde's `flatten` would lose the spans).
-    mission: Option<Spanned<toml::Value>>,
-    airframe: Option<Spanned<toml::Value>>,
-    seed: Option<Spanned<toml::Value>>,
-    wind_speed_m_s: Option<Spanned<toml::Value>>,
-    wind_from_deg: Option<Spanned<toml::Value>>,
-    gust_m_s: Option<Spanned<toml::Value>>,
-    #[serde(default)]
-    params: BTreeMap<String, Spanned<toml::Value>>,
-    failures: Option<Spanned<toml::Value>>,
-    sensors: Option<Spanned<toml::Value>>,
-    #[serde(default)]
-    grid: Option<Spanned<RawFactors>>,
-    #[serde(default)]
-    random: Option<Spanned<RawFactors>>,
+    grid: Option<Spanned<Box<RawTable>>>,
+    random: Option<Spanned<Box<RawTable>>>,
 }
 
 /// Most runs one spec may describe.
@@ -192,7 +177,12 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn err(&self, span: std::ops::Range<usize>, field: &str, msg: impl std::fmt::Display) -> SpecError {
+    fn err(
+        &self,
+        span: std::ops::Range<usize>,
+        field: &str,
+        msg: impl std::fmt::Display,
+    ) -> SpecError {
         let line = self.text[..span.start.min(self.text.len())]
             .bytes()
             .filter(|b| *b == b'\n')
@@ -219,7 +209,7 @@ pub fn load(file: &Path) -> Result<Spec, SpecError> {
 /// Validate spec `text` read from `file` (relative mission paths are from its folder).
 pub fn parse(file: &Path, text: &str) -> Result<Spec, SpecError> {
     let cx = Ctx { file, text };
-    let raw: RawSpec = toml::from_str(text).map_err(|e| {
+    let raw: RawTable = toml::from_str(text).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
         let msg = e.message().trim().to_string();
         let field = msg
@@ -230,37 +220,88 @@ pub fn parse(file: &Path, text: &str) -> Result<Spec, SpecError> {
             .to_string();
         cx.err(span, &field, msg)
     })?;
-    let num = |v: &Option<Spanned<toml::Value>>, field: &str, lo: f64, hi: f64, int: bool, default: f64| {
+    let num = |v: &Option<Spanned<toml::Value>>,
+               field: &str,
+               lo: f64,
+               hi: f64,
+               int: bool,
+               default: f64| {
         let Some(v) = v else { return Ok(default) };
         let x = as_num(v.get_ref()).ok_or_else(|| cx.err(v.span(), field, "expected a number"))?;
         check_num(&cx, v.span(), field, x, lo, hi, int)?;
         Ok::<f64, SpecError>(x)
     };
-    let random_seed = num(&raw.random_seed, "random_seed", 0.0, u64::MAX as f64, true, 0.0)? as u64;
+    let random_seed = num(
+        &raw.random_seed,
+        "random_seed",
+        0.0,
+        u64::MAX as f64,
+        true,
+        0.0,
+    )? as u64;
     let draws = num(&raw.draws, "draws", 1.0, MAX_RUNS as f64, true, 1.0)? as u64;
     let timeout_s = num(&raw.timeout_s, "timeout_s", 1.0, 1e7, false, 7200.0)?;
-    let start_time_s = num(&raw.start_time, "start_time", 0.0, 253_402_300_799.0, true, 1_700_000_000.0)? as u64;
-    let physics_hz = num(&raw.physics_hz, "physics_hz", 100.0, 10_000.0, false, 1000.0)?;
+    let start_time_s = num(
+        &raw.start_time,
+        "start_time",
+        0.0,
+        253_402_300_799.0,
+        true,
+        1_700_000_000.0,
+    )? as u64;
+    let physics_hz = num(
+        &raw.physics_hz,
+        "physics_hz",
+        100.0,
+        10_000.0,
+        false,
+        1000.0,
+    )?;
 
-    let fixed = RawFactors {
-        mission: raw.mission,
-        airframe: raw.airframe,
-        seed: raw.seed,
-        wind_speed_m_s: raw.wind_speed_m_s,
-        wind_from_deg: raw.wind_from_deg,
-        gust_m_s: raw.gust_m_s,
-        params: raw.params,
-        failures: raw.failures,
-        sensors: raw.sensors,
-    };
-    let mut factors: BTreeMap<Factor, (Source, std::ops::Range<usize>, &'static str)> = BTreeMap::new();
+    let mut factors: BTreeMap<Factor, (Source, std::ops::Range<usize>, &'static str)> =
+        BTreeMap::new();
     let mut grid = Vec::new();
-    let empty = RawFactors::default();
+    let empty = RawTable::default();
     for (table, raw_f) in [
-        ("", &fixed),
-        ("grid.", raw.grid.as_ref().map_or(&empty, |g| g.get_ref())),
-        ("random.", raw.random.as_ref().map_or(&empty, |r| r.get_ref())),
+        ("", &raw),
+        (
+            "grid.",
+            raw.grid.as_ref().map_or(&empty, |g| g.get_ref().as_ref()),
+        ),
+        (
+            "random.",
+            raw.random.as_ref().map_or(&empty, |r| r.get_ref().as_ref()),
+        ),
     ] {
+        if !table.is_empty() {
+            for (key, v) in [
+                ("random_seed", &raw_f.random_seed),
+                ("draws", &raw_f.draws),
+                ("timeout_s", &raw_f.timeout_s),
+                ("start_time", &raw_f.start_time),
+                ("physics_hz", &raw_f.physics_hz),
+            ] {
+                if let Some(v) = v {
+                    return Err(cx.err(
+                        v.span(),
+                        &format!("{table}{key}"),
+                        "a setting of the top level, not of a table",
+                    ));
+                }
+            }
+            if let Some(v) = raw_f
+                .grid
+                .as_ref()
+                .map(|g| g.span())
+                .or(raw_f.random.as_ref().map(|r| r.span()))
+            {
+                return Err(cx.err(
+                    v,
+                    table.trim_end_matches('.'),
+                    "[grid] and [random] are not nested",
+                ));
+            }
+        }
         for (key, v) in [("failures", &raw_f.failures), ("sensors", &raw_f.sensors)] {
             if let Some(v) = v {
                 return Err(cx.err(
@@ -327,14 +368,20 @@ pub fn parse(file: &Path, text: &str) -> Result<Spec, SpecError> {
         }
     }
     let Some((_, mission_span, _)) = factors.get(&Factor::Mission).cloned() else {
-        return Err(SpecError(format!("{}:1: mission: required (a mission file, or a grid/choice of them)", file.display())));
+        return Err(SpecError(format!(
+            "{}:1: mission: required (a mission file, or a grid/choice of them)",
+            file.display()
+        )));
     };
     let mut grid_points: u64 = 1;
     for (_, n) in &grid {
         grid_points = grid_points.saturating_mul(*n as u64);
     }
     if grid_points.saturating_mul(draws) > MAX_RUNS {
-        return Err(SpecError(format!("{}:1: grid × draws: more than {MAX_RUNS} runs", file.display())));
+        return Err(SpecError(format!(
+            "{}:1: grid × draws: more than {MAX_RUNS} runs",
+            file.display()
+        )));
     }
     // Load every mission and airframe a run can name, once.
     let base = file.parent().unwrap_or(Path::new("."));
@@ -357,14 +404,24 @@ pub fn parse(file: &Path, text: &str) -> Result<Spec, SpecError> {
         let path = base.join(&m);
         let f = crate::autopilot::mission::file::load(&path)
             .map_err(|e| cx.err(mission_span.clone(), "mission", e))?;
-        missions.insert(m, LoadedMission { path, items: f.items, numbers: f.numbers, home: f.home });
+        missions.insert(
+            m,
+            LoadedMission {
+                path,
+                items: f.items,
+                numbers: f.numbers,
+                home: f.home,
+            },
+        );
     }
     let mut afs = strings(&Factor::Airframe);
     if afs.is_empty() {
         afs.push("x650".into());
     }
     for a in afs {
-        let span = factors.get(&Factor::Airframe).map_or(0..0, |(_, s, _)| s.clone());
+        let span = factors
+            .get(&Factor::Airframe)
+            .map_or(0..0, |(_, s, _)| s.clone());
         let af = Airframe::load(&a).map_err(|e| cx.err(span, "airframe", e))?;
         airframes.insert(a, af);
     }
@@ -399,7 +456,15 @@ fn as_num(v: &toml::Value) -> Option<f64> {
     }
 }
 
-fn check_num(cx: &Ctx, span: std::ops::Range<usize>, field: &str, x: f64, lo: f64, hi: f64, int: bool) -> Result<(), SpecError> {
+fn check_num(
+    cx: &Ctx,
+    span: std::ops::Range<usize>,
+    field: &str,
+    x: f64,
+    lo: f64,
+    hi: f64,
+    int: bool,
+) -> Result<(), SpecError> {
     if !x.is_finite() {
         return Err(cx.err(span, field, format!("{x} is not a finite number")));
     }
@@ -413,7 +478,13 @@ fn check_num(cx: &Ctx, span: std::ops::Range<usize>, field: &str, x: f64, lo: f6
 }
 
 /// One value of factor `f`, checked.
-fn value(cx: &Ctx, f: &Factor, field: &str, span: std::ops::Range<usize>, v: &toml::Value) -> Result<Value, SpecError> {
+fn value(
+    cx: &Ctx,
+    f: &Factor,
+    field: &str,
+    span: std::ops::Range<usize>,
+    v: &toml::Value,
+) -> Result<Value, SpecError> {
     match f.range() {
         None => match v {
             toml::Value::String(s) if !s.is_empty() => Ok(Value::Str(s.clone())),
@@ -428,12 +499,21 @@ fn value(cx: &Ctx, f: &Factor, field: &str, span: std::ops::Range<usize>, v: &to
 }
 
 /// A distribution for factor `f`, checked.
-fn dist(cx: &Ctx, f: &Factor, field: &str, span: std::ops::Range<usize>, v: &toml::Value) -> Result<Dist, SpecError> {
+fn dist(
+    cx: &Ctx,
+    f: &Factor,
+    field: &str,
+    span: std::ops::Range<usize>,
+    v: &toml::Value,
+) -> Result<Dist, SpecError> {
     let usage = "expected { uniform = [lo, hi] }, { normal = [mean, std] }, { integer = [lo, hi] } or { choice = [...] }";
     let Some(t) = v.as_table().filter(|t| t.len() == 1) else {
         return Err(cx.err(span, field, usage));
     };
-    let (kind, args) = t.iter().next().ok_or_else(|| cx.err(span.clone(), field, usage))?;
+    let (kind, args) = t
+        .iter()
+        .next()
+        .ok_or_else(|| cx.err(span.clone(), field, usage))?;
     let list = args
         .as_array()
         .ok_or_else(|| cx.err(span.clone(), field, format!("{kind}: expected a list")))?;
@@ -442,7 +522,11 @@ fn dist(cx: &Ctx, f: &Factor, field: &str, span: std::ops::Range<usize>, v: &tom
         let nums: Option<Vec<f64>> = list.iter().map(as_num).collect();
         match nums.as_deref() {
             Some([a, b]) if a.is_finite() && b.is_finite() => Ok((*a, *b)),
-            _ => Err(cx.err(span.clone(), field, format!("{kind}: expected two finite numbers"))),
+            _ => Err(cx.err(
+                span.clone(),
+                field,
+                format!("{kind}: expected two finite numbers"),
+            )),
         }
     };
     let (lo, hi, int) = match (kind.as_str(), range) {
@@ -456,30 +540,38 @@ fn dist(cx: &Ctx, f: &Factor, field: &str, span: std::ops::Range<usize>, v: &tom
                 .collect::<Result<Vec<_>, _>>()?;
             return Ok(Dist::Choice(vals));
         }
-        (_, None) => return Err(cx.err(span, field, "a string factor is random only as { choice = [...] }")),
+        (_, None) => {
+            return Err(cx.err(
+                span,
+                field,
+                "a string factor is random only as { choice = [...] }",
+            ))
+        }
         (_, Some(r)) => r,
     };
     match kind.as_str() {
         "uniform" | "integer" => {
             let (a, b) = pair()?;
             if a > b {
-                return Err(cx.err(span, field, format!("{kind}: lower bound {a} above upper {b}")));
+                return Err(cx.err(
+                    span,
+                    field,
+                    format!("{kind}: lower bound {a} above upper {b}"),
+                ));
             }
             check_num(cx, span.clone(), field, a, lo, hi, kind == "integer")?;
             check_num(cx, span.clone(), field, b, lo, hi, kind == "integer")?;
             if kind == "integer" {
-                if !int && range.is_some() && !matches!(f, Factor::Seed) {
-                    // Integers are fine for a float factor too.
+                if a < 0.0 {
+                    return Err(cx.err(span, field, "integer: bounds must be >= 0"));
                 }
-                Ok(Dist::Integer(a as u64, b as u64)).and_then(|d| {
-                    if a < 0.0 {
-                        Err(cx.err(span.clone(), field, "integer: bounds must be >= 0"))
-                    } else {
-                        Ok(d)
-                    }
-                })
+                Ok(Dist::Integer(a as u64, b as u64))
             } else if int {
-                Err(cx.err(span, field, "an integer factor: use { integer = [lo, hi] } or { choice = [...] }"))
+                Err(cx.err(
+                    span,
+                    field,
+                    "an integer factor: use { integer = [lo, hi] } or { choice = [...] }",
+                ))
             } else {
                 Ok(Dist::Uniform(a, b))
             }
@@ -487,14 +579,22 @@ fn dist(cx: &Ctx, f: &Factor, field: &str, span: std::ops::Range<usize>, v: &tom
         "normal" => {
             let (m, s) = pair()?;
             if int {
-                return Err(cx.err(span, field, "an integer factor: use { integer = [lo, hi] } or { choice = [...] }"));
+                return Err(cx.err(
+                    span,
+                    field,
+                    "an integer factor: use { integer = [lo, hi] } or { choice = [...] }",
+                ));
             }
             if s < 0.0 {
                 return Err(cx.err(span, field, format!("normal: standard deviation {s} < 0")));
             }
             Ok(Dist::Normal(m, s))
         }
-        _ => Err(cx.err(span, field, format!("unknown distribution {kind:?}: {usage}"))),
+        _ => Err(cx.err(
+            span,
+            field,
+            format!("unknown distribution {kind:?}: {usage}"),
+        )),
     }
 }
 
@@ -564,7 +664,11 @@ impl Spec {
                         }
                         Dist::Integer(a, b) => {
                             let span = b - a;
-                            let k = if span == u64::MAX { rng.next_u64() } else { a + rng.below(span + 1) };
+                            let k = if span == u64::MAX {
+                                rng.next_u64()
+                            } else {
+                                a + rng.below(span + 1)
+                            };
                             Value::Num(k as f64)
                         }
                         Dist::Choice(v) => v[rng.below(v.len() as u64) as usize].clone(),
@@ -592,7 +696,16 @@ impl Spec {
             .iter()
             .map(|p| n(get(&Factor::Param(p.clone())), 0.0))
             .collect();
-        RunInputs { run, mission, airframe, seed, wind_speed_m_s, wind_from_deg, gust_m_s, params }
+        RunInputs {
+            run,
+            mission,
+            airframe,
+            seed,
+            wind_speed_m_s,
+            wind_from_deg,
+            gust_m_s,
+            params,
+        }
     }
 }
 
@@ -617,8 +730,17 @@ mod tests {
         let a: Vec<_> = (0..6).map(|r| s.inputs(r)).collect();
         let b: Vec<_> = (0..6).map(|r| s.inputs(r)).collect();
         assert_eq!(a, b);
-        assert_eq!([a[0].wind_speed_m_s, a[2].wind_speed_m_s, a[3].wind_speed_m_s], [0.0, 0.0, 5.0]);
-        assert!(a.iter().all(|r| (0.0..360.0).contains(&r.wind_from_deg) && (1..=1000).contains(&r.seed)));
+        assert_eq!(
+            [
+                a[0].wind_speed_m_s,
+                a[2].wind_speed_m_s,
+                a[3].wind_speed_m_s
+            ],
+            [0.0, 0.0, 5.0]
+        );
+        assert!(a
+            .iter()
+            .all(|r| (0.0..360.0).contains(&r.wind_from_deg) && (1..=1000).contains(&r.seed)));
         assert_ne!(a[0].wind_from_deg, a[1].wind_from_deg);
         assert_eq!(a[0].params, vec![4.0]);
         assert_eq!(s.param_names, vec!["MPC_XY_CRUISE".to_string()]);
@@ -626,19 +748,32 @@ mod tests {
 
     #[test]
     fn errors_name_line_and_field() {
-        let e = spec(&format!("{LAKE}\n[random]\nwind_speed_m_s = {{ uniform = [0, 80] }}\n")).unwrap_err().0;
-        assert!(e.contains("test.toml:4: random.wind_speed_m_s: 80 outside 0..40"), "{e}");
+        let e = spec(&format!(
+            "{LAKE}\n[random]\nwind_speed_m_s = {{ uniform = [0, 80] }}\n"
+        ))
+        .unwrap_err()
+        .0;
+        assert!(
+            e.contains("test.toml:4: random.wind_speed_m_s: 80 outside 0..40"),
+            "{e}"
+        );
         let e = spec(&format!("{LAKE}[params]\nNOPE = 1\n")).unwrap_err().0;
         assert!(e.contains(":3: params.NOPE: unknown parameter NOPE"), "{e}");
         let e = spec(&format!("{LAKE}wind = 3\n")).unwrap_err().0;
         assert!(e.contains(":2: wind: unknown field"), "{e}");
-        let e = spec(&format!("{LAKE}[grid]\nfailures = [1]\n")).unwrap_err().0;
+        let e = spec(&format!("{LAKE}[grid]\nfailures = [1]\n"))
+            .unwrap_err()
+            .0;
         assert!(e.contains(":3: grid.failures: not supported yet"), "{e}");
-        let e = spec(&format!("{LAKE}seed = 3\n[grid]\nseed = [1, 2]\n")).unwrap_err().0;
+        let e = spec(&format!("{LAKE}seed = 3\n[grid]\nseed = [1, 2]\n"))
+            .unwrap_err()
+            .0;
         assert!(e.contains(":4: grid.seed: already given at line 2"), "{e}");
         let e = spec("mission = \"nowhere.plan\"\n").unwrap_err().0;
         assert!(e.contains(":1: mission:"), "{e}");
-        let e = spec(&format!("{LAKE}[random]\nseed = {{ uniform = [1, 9] }}\n")).unwrap_err().0;
+        let e = spec(&format!("{LAKE}[random]\nseed = {{ uniform = [1, 9] }}\n"))
+            .unwrap_err()
+            .0;
         assert!(e.contains(":3: random.seed: an integer factor"), "{e}");
         let e = spec("draws = 2\n").unwrap_err().0;
         assert!(e.contains("mission: required"), "{e}");
@@ -648,7 +783,10 @@ mod tests {
 
     #[test]
     fn normal_is_clamped_and_splitmix_is_uniform() {
-        let s = spec(&format!("{LAKE}draws = 200\n[random]\ngust_m_s = {{ normal = [0, 5] }}\n")).unwrap();
+        let s = spec(&format!(
+            "{LAKE}draws = 200\n[random]\ngust_m_s = {{ normal = [0, 5] }}\n"
+        ))
+        .unwrap();
         let g: Vec<f64> = (0..200).map(|r| s.inputs(r).gust_m_s).collect();
         assert!(g.iter().all(|x| (0.0..=40.0).contains(x)));
         assert!(g.iter().filter(|x| **x == 0.0).count() > 50);

@@ -39,7 +39,11 @@ pub const WORST: usize = 3;
 fn worst(rows: &[RunRow], key: fn(&RunRow) -> f64) -> Vec<Worst> {
     let mut v: Vec<&RunRow> = rows.iter().collect();
     // Largest first; ties by run index, so the summary is deterministic.
-    v.sort_by(|a, b| key(b).total_cmp(&key(a)).then(a.inputs.run.cmp(&b.inputs.run)));
+    v.sort_by(|a, b| {
+        key(b)
+            .total_cmp(&key(a))
+            .then(a.inputs.run.cmp(&b.inputs.run))
+    });
     v.into_iter()
         .take(WORST)
         .map(|r| Worst {
@@ -63,10 +67,14 @@ pub fn summarize(rows: &[RunRow], expected_runs: u64) -> Summary {
         crashed: count(Outcome::Crashed),
         timed_out: count(Outcome::TimedOut),
         failed: count(Outcome::Failed),
-        pass_rate_pct: if rows.is_empty() { 0.0 } else { 100.0 * completed as f64 / rows.len() as f64 },
-        worst_cross_track_m: worst(rows, |r| r.max_cross_track_m),
-        worst_alt_error_m: worst(rows, |r| r.max_alt_error_m),
-        worst_battery_used_pct: worst(rows, |r| r.battery_used_pct),
+        pass_rate_pct: if rows.is_empty() {
+            0.0
+        } else {
+            100.0 * completed as f64 / rows.len() as f64
+        },
+        worst_cross_track_m: worst(rows, |r| r.report.max_cross_track_m),
+        worst_alt_error_m: worst(rows, |r| r.report.max_alt_error_m),
+        worst_battery_used_pct: worst(rows, |r| r.report.battery_used_pct),
     }
 }
 
@@ -75,7 +83,13 @@ impl std::fmt::Display for Summary {
         writeln!(
             f,
             "runs: {} of {} ({} completed, {} failsafe, {} crashed, {} timed out, {} failed)",
-            self.runs, self.expected_runs, self.completed, self.failsafe, self.crashed, self.timed_out, self.failed
+            self.runs,
+            self.expected_runs,
+            self.completed,
+            self.failsafe,
+            self.crashed,
+            self.timed_out,
+            self.failed
         )?;
         writeln!(f, "pass rate: {:.1} %", self.pass_rate_pct)?;
         for (title, unit, list) in [
@@ -85,7 +99,11 @@ impl std::fmt::Display for Summary {
         ] {
             writeln!(f, "worst by {title}:")?;
             for w in list {
-                writeln!(f, "  {:9.3} {unit}  run {}  seed {}  {}", w.value, w.run, w.seed, w.outcome)?;
+                writeln!(
+                    f,
+                    "  {:9.3} {unit}  run {}  seed {}  {}",
+                    w.value, w.run, w.seed, w.outcome
+                )?;
                 writeln!(f, "      {}", w.command)?;
             }
         }
@@ -101,16 +119,22 @@ mod tests {
     #[test]
     fn counts_and_orders_the_worst() {
         let mut rows: Vec<RunRow> = (0..5).map(|i| row(i, vec![1], None)).collect();
-        rows[3].max_cross_track_m = 9.0;
-        rows[1].max_cross_track_m = 7.0;
+        rows[3].report.max_cross_track_m = 9.0;
+        rows[1].report.max_cross_track_m = 7.0;
         rows[4] = row(4, vec![], Some("vehicle crashed"));
         let s = summarize(&rows, 10);
-        assert_eq!((s.runs, s.expected_runs, s.completed, s.crashed), (5, 10, 4, 1));
+        assert_eq!(
+            (s.runs, s.expected_runs, s.completed, s.crashed),
+            (5, 10, 4, 1)
+        );
         assert_eq!(s.pass_rate_pct, 80.0);
         let order: Vec<u64> = s.worst_cross_track_m.iter().map(|w| w.run).collect();
         assert_eq!(order, vec![3, 1, 0]);
         assert_eq!(s.worst_cross_track_m[0].seed, 21);
         let text = s.to_string();
-        assert!(text.contains("pass rate: 80.0 %") && text.contains("quadsitl fly m.plan"), "{text}");
+        assert!(
+            text.contains("pass rate: 80.0 %") && text.contains("quadsitl fly m.plan"),
+            "{text}"
+        );
     }
 }

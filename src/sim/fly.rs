@@ -20,7 +20,7 @@ use crate::sim::vehicle::SimVehicle;
 use crate::Vec3;
 
 /// What `fly` prints (CONTRACT.md "Reports", plus accuracy figures).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FlyReport {
     pub completed: bool,
     pub landed: bool,
