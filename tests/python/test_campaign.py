@@ -22,11 +22,15 @@ DRIVER = harness.REPO / "tools" / "campaign_dask.py"
 WALL = ["wall_time_s", "realtime_factor"]
 
 # 200 in CI; QUADSITL_CAMPAIGN_RUNS=N runs fewer on a loaded developer machine.
+# physics_hz = 250 (PX4 SITL's lockstep rate): the lake flies in 0.29 CPU-s instead of
+# 0.9 s at 1 kHz, so the 2 × 200 runs fit the CI budget; the flight is the same mission,
+# completed with the same accuracy (max cross-track 0.75 m vs 0.76 m in a 6 m/s wind).
 LAKE_RUNS = int(os.environ.get("QUADSITL_CAMPAIGN_RUNS", "200"))
 LAKE_SPEC = """
 random_seed = 15
 draws = {runs}
 timeout_s = 3600
+physics_hz = 250
 start_time = 1700000000
 mission = "{mission}"
 [random]
@@ -63,7 +67,7 @@ def table(path):
     return pd.read_parquet(path).drop(columns=WALL)
 
 
-@pytest.mark.timeout(400)
+@pytest.mark.timeout(300)
 def test_dask_driver_equals_single_machine(tmp_path):
     spec = tmp_path / "lake.toml"
     spec.write_text(LAKE_SPEC.format(runs=LAKE_RUNS, mission=harness.REPO / "missions" / "garasi_lake.waypoints"))
@@ -71,7 +75,7 @@ def test_dask_driver_equals_single_machine(tmp_path):
     p = subprocess.run([sys.executable, str(DRIVER), str(spec), "--out", str(merged),
                         "--local-workers", "2", "--shards", "8", "--quadsitl", harness.quadsitl_bin(),
                         "--summary-json", str(tmp_path / "dask.json")],
-                       capture_output=True, text=True, timeout=380)
+                       capture_output=True, text=True, timeout=280)
     assert p.returncode == 0, p.stderr[-4000:]
     assert "runs in 8 shards" in p.stderr
     r = campaign(spec, "--out", single, "--summary-json", tmp_path / "single.json")
