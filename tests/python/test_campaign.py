@@ -128,6 +128,14 @@ def test_resume_after_a_shard_and_after_ctrl_c(tmp_path):
     ref = table(full)
     assert len(ref) == 60 and (ref["param_MPC_XY_CRUISE"] == 4.0).all()
     assert set(ref.loc[ref["run"] >= 30, "wind_speed_m_s"]) == {6.0}
+    # The row's command carries the parameter override (`fly --param`) and re-flies it.
+    cmd = ref.loc[45, "command"].split()
+    assert "--param" in cmd and "MPC_XY_CRUISE=4" in cmd
+    rep = json.loads(subprocess.run([harness.quadsitl_bin(), *cmd[1:]], capture_output=True,
+                                    text=True, timeout=60).stdout)
+    assert (rep["sim_time_s"], rep["max_cross_track_m"]) == (ref.loc[45, "sim_time_s"], ref.loc[45, "max_cross_track_m"])
+    bad = subprocess.run([harness.quadsitl_bin(), *cmd[1:-1], "MPC_XY_CRUISE=400"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "MPC_XY_CRUISE" in bad.stderr and "out of range" in bad.stderr, bad.stderr
 
     # Half the runs, then --resume flies exactly the other half.
     campaign(spec, "--out", part, "--shard", "2/2", "--jobs", "1")
