@@ -20,7 +20,7 @@ use crate::sim::vehicle::SimVehicle;
 use crate::Vec3;
 
 /// What `fly` prints (CONTRACT.md "Reports", plus accuracy figures).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FlyReport {
     pub completed: bool,
     pub landed: bool,
@@ -61,6 +61,8 @@ pub struct FlyOptions {
     /// `rallyPoints`): the geofence monitor and returns use them.
     pub fence: Vec<MissionItem>,
     pub rally: Vec<MissionItem>,
+    /// Parameters set (NAME, value) before arming, as a ground station would.
+    pub params: Vec<(String, f64)>,
 }
 
 /// A polyline segment `a → b` with what the per-step distance needs precomputed.
@@ -108,6 +110,11 @@ pub fn fly(
     let mut v = SimVehicle::new(&cfg.airframe, cfg.home, cfg.plant_config(0), cfg.sysid);
     v.autopilot.set_utc_start_us(cfg.utc_start_us);
     v.autopilot.load_fence_and_rally(&opts.fence, &opts.rally)?;
+    for (name, value) in &opts.params {
+        v.autopilot
+            .set_param(name, *value)
+            .map_err(|e| format!("--param {name}={value}: {e}"))?;
+    }
     if let Err((seq, e)) = v.autopilot.replace_mission(items.clone()) {
         let n = numbers
             .get(usize::from(seq))
