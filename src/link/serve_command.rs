@@ -7,7 +7,7 @@ use mavlink::dialects::common::*;
 use crate::autopilot::api::VehicleApi;
 
 use super::commands::{self, Action, CmdIn};
-use super::streams::{self, STREAMS};
+use super::streams::STREAMS;
 use super::telemetry;
 use super::transport::Client;
 use super::vehicle::VehicleLink;
@@ -48,7 +48,7 @@ impl VehicleLink {
                     None,
                 ),
                 Ok(Action::SetInterval(msgid, iv)) => {
-                    match (streams::stream_of(msgid), self.streams.get_mut(from.chan)) {
+                    match (self.served_stream(msgid), self.streams.get_mut(from.chan)) {
                         (Some(i), Some(t)) => {
                             if t.set_interval(i, iv, now_us) {
                                 (MavResult::MAV_RESULT_ACCEPTED, None, None)
@@ -76,7 +76,7 @@ impl VehicleLink {
                 Ok(Action::RequestMessage(msgid)) => self.requested_message(msgid, now_us, v),
                 Ok(Action::GetInterval(msgid)) => {
                     // MESSAGE_INTERVAL: −1 = not sent, 0 = not available (not a stream).
-                    let interval_us = match streams::stream_of(msgid) {
+                    let interval_us = match self.served_stream(msgid) {
                         Some(i) => self
                             .streams
                             .get(from.chan)
@@ -119,9 +119,12 @@ impl VehicleLink {
             let m = self.mission_current_msg(v.status(), None);
             return (MavResult::MAV_RESULT_ACCEPTED, None, Some(m));
         }
-        let Some(i) = streams::stream_of(msgid) else {
+        let Some(i) = self.served_stream(msgid) else {
             return (MavResult::MAV_RESULT_UNSUPPORTED, None, None);
         };
+        if let Some(m) = self.ap_stream(STREAMS[i].0, v, now_us) {
+            return (MavResult::MAV_RESULT_ACCEPTED, None, Some(m));
+        }
         let errors = self.stats.bad_frames.min(u64::from(u16::MAX)) as u16;
         match telemetry::encode_stream(STREAMS[i].0, v.status(), now_us, errors) {
             Some(m) => (MavResult::MAV_RESULT_ACCEPTED, None, Some(m)),

@@ -23,11 +23,17 @@ pub enum Stream {
     MissionCurrent,
     /// Only while orbiting (PX4 streams it at 2 Hz on a normal link when an orbit runs).
     OrbitExecutionStatus,
+    /// ArduPilot personality only, off until asked (src/link/ardupilot/messages.rs).
+    NavControllerOutput,
+    RcChannels,
+    Vibration,
+    PowerStatus,
 }
 
 /// Every stream with its MAVLink message id and default rate [Hz] (PX4 SITL "normal"
 /// link profile, slightly trimmed).
-pub const STREAMS: [(Stream, u32, f64); 17] = [
+/// The ArduPilot-only streams at the end have rate 0 (off until asked).
+pub const STREAMS: [(Stream, u32, f64); 21] = [
     (Stream::Heartbeat, 0, 1.0),
     (Stream::SysStatus, 1, 1.0),
     (Stream::Attitude, 30, 10.0),
@@ -45,13 +51,18 @@ pub const STREAMS: [(Stream, u32, f64); 17] = [
     (Stream::SystemTime, 2, 1.0),
     (Stream::MissionCurrent, 42, 1.0),
     (Stream::OrbitExecutionStatus, 360, 2.0),
+    (Stream::NavControllerOutput, 62, 0.0),
+    (Stream::RcChannels, 65, 0.0),
+    (Stream::Vibration, 241, 0.0),
+    (Stream::PowerStatus, 125, 0.0),
 ];
 
-/// Every stream of [`STREAMS`] but HEARTBEAT (REQUEST_DATA_STREAM's "all").
+/// Every stream of [`STREAMS`] but HEARTBEAT and the ArduPilot-only ones
+/// (REQUEST_DATA_STREAM's "all").
 pub const ALL_DATA_STREAMS: [Stream; 16] = {
     let mut out = [Stream::SysStatus; 16];
     let mut i = 1;
-    while i < STREAMS.len() {
+    while i < 17 {
         out[i - 1] = STREAMS[i].0;
         i += 1;
     }

@@ -427,6 +427,11 @@ pub fn encode_stream(
         Stream::SystemTime => system_time(s, now_us),
         Stream::MissionCurrent => mission_current(s),
         Stream::OrbitExecutionStatus => return super::navmodes::orbit_execution_status(s, now_us),
+        // ArduPilot personality only (link/ardupilot/messages.rs).
+        Stream::NavControllerOutput
+        | Stream::RcChannels
+        | Stream::Vibration
+        | Stream::PowerStatus => return None,
     })
 }
 

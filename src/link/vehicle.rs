@@ -170,6 +170,7 @@ impl VehicleLink {
 
     fn send_streams(&mut self, now_us: u64, vehicle: &impl VehicleApi) {
         let s = vehicle.status();
+        self.ap_tick(s);
         let errors = self.stats.bad_frames.min(u64::from(u16::MAX)) as u16;
         for chan in 0..self.streams.len() {
             if !self.net.channels[chan].has_peers() {
@@ -180,7 +181,7 @@ impl VehicleLink {
                     let own = match kind {
                         Stream::Heartbeat => self.ap_heartbeat(s),
                         Stream::MissionCurrent => Some(self.mission_current_msg(s, None)),
-                        _ => None,
+                        _ => self.ap_stream(*kind, vehicle, now_us),
                     };
                     if let Some(msg) =
                         own.or_else(|| telemetry::encode_stream(*kind, s, now_us, errors))

@@ -267,4 +267,39 @@ impl VehicleLink {
             super::super::telemetry::autopilot_version(self.net.sysid)
         }
     }
+
+    /// The stream index of MAVLink message `msgid` as this personality serves it: the
+    /// ArduPilot-only streams do not exist under PX4.
+    pub(in crate::link) fn served_stream(&self, msgid: u32) -> Option<usize> {
+        let i = super::super::streams::stream_of(msgid)?;
+        (self.ap.is_some() || !super::messages::ap_only(STREAMS[i].0)).then_some(i)
+    }
+
+    /// Feed the ArduPilot-side filters (vibration) once per link tick.
+    pub(in crate::link) fn ap_tick(&mut self, s: &crate::autopilot::status::VehicleStatus) {
+        if let Some(ap) = self.ap.as_mut() {
+            let a = s.accel_frd_m_s2;
+            ap.vibration.update([a.x, a.y, a.z], s.time_us);
+        }
+    }
+
+    /// One of the ArduPilot-only streams, `None` for every other (and under PX4).
+    pub(in crate::link) fn ap_stream(
+        &self,
+        kind: super::super::streams::Stream,
+        v: &impl VehicleApi,
+        now_us: u64,
+    ) -> Option<MavMessage> {
+        use super::super::streams::Stream;
+        let ap = self.ap.as_ref()?;
+        Some(match kind {
+            Stream::NavControllerOutput => {
+                super::messages::nav_controller_output(v.status(), v.mission())
+            }
+            Stream::RcChannels => super::messages::rc_channels(&self.rc, now_us),
+            Stream::Vibration => ap.vibration.message(now_us),
+            Stream::PowerStatus => super::messages::power_status(),
+            _ => return None,
+        })
+    }
 }

@@ -9,6 +9,7 @@
 pub mod commands;
 mod guided;
 mod link;
+pub mod messages;
 pub mod modes;
 pub mod params;
 pub mod streams;
@@ -61,6 +62,8 @@ pub struct ArduState {
     pub banner_sent: bool,
     /// The parameter protocol on ArduCopter's names.
     pub params: params::ApParamProtocol,
+    /// The IMU vibration filters behind VIBRATION.
+    pub vibration: messages::Vibration,
 }
 
 impl ArduState {

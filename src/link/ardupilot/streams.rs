@@ -8,20 +8,39 @@ use mavlink::dialects::common::MavDataStream;
 use super::super::streams::Stream::{self, *};
 use super::super::streams::{StreamTable, STREAMS};
 
+/// REQUEST_DATA_STREAM's "all" here: every stream but HEARTBEAT, the ArduPilot-only
+/// ones included.
+const AP_ALL: [Stream; STREAMS.len() - 1] = {
+    let mut out = [SysStatus; STREAMS.len() - 1];
+    let mut i = 1;
+    while i < STREAMS.len() {
+        out[i - 1] = STREAMS[i].0;
+        i += 1;
+    }
+    out
+};
+
 /// The streams a group request starts or stops.
 pub fn group(id: MavDataStream) -> &'static [Stream] {
     match id {
-        MavDataStream::MAV_DATA_STREAM_ALL => &super::super::streams::ALL_DATA_STREAMS,
+        MavDataStream::MAV_DATA_STREAM_ALL => &AP_ALL,
         MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => &[HighresImu],
-        MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => {
-            &[SysStatus, MissionCurrent, GpsRawInt, ExtendedSysState]
-        }
+        MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => &[
+            SysStatus,
+            PowerStatus,
+            MissionCurrent,
+            GpsRawInt,
+            NavControllerOutput,
+            ExtendedSysState,
+        ],
         MavDataStream::MAV_DATA_STREAM_POSITION => &[GlobalPositionInt, LocalPositionNed],
-        MavDataStream::MAV_DATA_STREAM_RC_CHANNELS => &[ServoOutputRaw],
+        MavDataStream::MAV_DATA_STREAM_RC_CHANNELS => &[ServoOutputRaw, RcChannels],
         MavDataStream::MAV_DATA_STREAM_RAW_CONTROLLER => &[],
         MavDataStream::MAV_DATA_STREAM_EXTRA1 => &[Attitude],
         MavDataStream::MAV_DATA_STREAM_EXTRA2 => &[VfrHud],
-        MavDataStream::MAV_DATA_STREAM_EXTRA3 => &[SystemTime, BatteryStatus, HomePosition],
+        MavDataStream::MAV_DATA_STREAM_EXTRA3 => {
+            &[SystemTime, Vibration, BatteryStatus, HomePosition]
+        }
     }
 }
 
