@@ -63,6 +63,10 @@ impl ArduState {
             }
             id::COMPONENT_ARM_DISARM if c.p[0] == 1.0 => self.arm(c.p[1] == FORCE_MAGIC, v),
             id::NAV_TAKEOFF => self.takeoff(c.p[6], v),
+            // ArduCopter's COMMAND_LONG NAV_LAND only selects LAND (here, below the
+            // vehicle): it reads no location, so MAVSDK's zero-filled params 5/6
+            // (MAVSDK sends 0 for unused params to ArduPilot) mean nothing.
+            id::NAV_LAND if c.int.is_none() => self.set_mode(modes::LAND, v),
             CONDITION_YAW => self.condition_yaw(c, v),
             id::DO_REPOSITION => self.then_select(c, modes::GUIDED, v),
             id::MISSION_START | id::DO_SET_MISSION_CURRENT => {
