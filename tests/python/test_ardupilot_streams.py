@@ -76,3 +76,14 @@ def test_ardupilot_status_messages_on_request(quadsitl):
         assert abs(near.alt_error) < 2.0, near
     finally:
         c.close()
+
+
+@pytest.mark.timeout(60)
+def test_px4_personality_does_not_serve_them(mav):
+    c = mav(speedup=SPEEDUP)
+    c.wait_heartbeat(c.wall(5))
+    for msgid in (62, 65, 241, 125):
+        ack = c.command_long(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, p1=msgid, p2=100000)
+        assert ack.result == mavlink.MAV_RESULT_UNSUPPORTED, msgid
+        ack = c.command_long(mavlink.MAV_CMD_REQUEST_MESSAGE, p1=msgid)
+        assert ack.result == mavlink.MAV_RESULT_UNSUPPORTED, msgid

@@ -51,8 +51,7 @@ impl Vibration {
         }
         let a_mean = dt / (dt + VIBE_MEAN_TAU_S);
         let a_sq = dt / (dt + VIBE_SQ_TAU_S);
-        for i in 0..3 {
-            let a = accel_frd_m_s2[i];
+        for (i, &a) in accel_frd_m_s2.iter().enumerate() {
             if !a.is_finite() {
                 continue;
             }
