@@ -85,6 +85,13 @@ def wait_ready(c):
     c.recv("GLOBAL_POSITION_INT", c.wall(5))
 
 
+def ready_home(c):
+    """Wait for a 3D fix; the vehicle's home (HOME_POSITION) and its lat, lon [deg]."""
+    wait_ready(c)
+    home = c.request_message(mavlink.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION")
+    return home, home.latitude / 1e7, home.longitude / 1e7
+
+
 def takeoff(c, alt_m=10.0):
     ack = c.ap_set_mode("GUIDED")
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED, c.statustexts[-3:]
@@ -199,9 +206,7 @@ def test_guided_takeoff_position_targets_then_rtl(ap):
 @pytest.mark.timeout(120)
 def test_mission_with_home_item_in_auto_then_land(ap):
     c, _ = ap()
-    wait_ready(c)
-    home = c.request_message(mavlink.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION")
-    hlat, hlon = home.latitude / 1e7, home.longitude / 1e7
+    home, hlat, hlon = ready_home(c)
     north = harness.offset_deg(hlat, hlon, 30.0, 0.0)
     rel = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
     items = [

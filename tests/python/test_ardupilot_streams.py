@@ -8,7 +8,7 @@ import pytest
 
 import harness
 from harness import mavlink
-from test_ardupilot_pymavlink import SPEEDUP, TcpClient, free_tcp_port, takeoff, wait_ready
+from test_ardupilot_pymavlink import SPEEDUP, TcpClient, free_tcp_port, ready_home, takeoff
 
 
 def start(quadsitl):
@@ -50,9 +50,7 @@ def test_ardupilot_status_messages_on_request(quadsitl):
         c.conn.mav.rc_channels_override_send(c.target, 1, 1500, 0, 1000, 0, 0, 0, 0, 0)
         c.recv("RC_CHANNELS", c.wall(3), cond=lambda m: m.chan3_raw == 1000)
         # NAV_CONTROLLER_OUTPUT in AUTO: the distance and bearing to the current waypoint.
-        wait_ready(c)
-        home = c.request_message(mavlink.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION")
-        hlat, hlon = home.latitude / 1e7, home.longitude / 1e7
+        _, hlat, hlon = ready_home(c)
         east = harness.offset_deg(hlat, hlon, 0.0, 60.0)
         rel = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
         items = [
