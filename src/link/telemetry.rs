@@ -88,7 +88,12 @@ pub fn mav_state(state: SystemState) -> MavState {
 
 /// SYS_STATUS with sensor bits, battery, load and the link's comm error count.
 pub fn sys_status(s: &VehicleStatus, errors_comm: u16) -> MavMessage {
-    let mut health = 0x400 | 0x800 | 0x1000 | 0x2000 | 0x8000 | 0x0200_0000;
+    let mut health = 0x400 | 0x800 | 0x1000 | 0x2000 | 0x8000;
+    // MAV_SYS_STATUS_SENSOR_BATTERY healthy while the power monitor reports (PX4's
+    // battery check: no reading → unhealthy).
+    if s.battery.cells > 0 {
+        health |= 0x0200_0000;
+    }
     let h = &s.health;
     for (ok, bit) in [(h.gyro, 0x1), (h.accel, 0x2), (h.mag, 0x4), (h.baro, 0x8)] {
         if ok {
@@ -116,9 +121,20 @@ pub fn sys_status(s: &VehicleStatus, errors_comm: u16) -> MavMessage {
         onboard_control_sensors_enabled: MavSysStatusSensor::from_bits_retain(present),
         onboard_control_sensors_health: MavSysStatusSensor::from_bits_retain(health),
         load: (s.load.clamp(0.0, 1.0) * 1000.0) as u16,
-        voltage_battery: (b.voltage_v * 1000.0).clamp(0.0, 65534.0) as u16,
-        current_battery: (b.current_a * 100.0).clamp(-32767.0, 32767.0) as i16,
-        battery_remaining: (b.remaining * 100.0).round().clamp(0.0, 100.0) as i8,
+        // No reading: MAVLink's "not sent" values (UINT16_MAX, -1, -1), as PX4 sends
+        // for a battery that is not connected.
+        voltage_battery: match b.cells {
+            0 => u16::MAX,
+            _ => (b.voltage_v * 1000.0).clamp(0.0, 65534.0) as u16,
+        },
+        current_battery: match b.cells {
+            0 => -1,
+            _ => (b.current_a * 100.0).clamp(-32767.0, 32767.0) as i16,
+        },
+        battery_remaining: match b.cells {
+            0 => -1,
+            _ => (b.remaining * 100.0).round().clamp(0.0, 100.0) as i8,
+        },
         drop_rate_comm: 0,
         errors_comm,
         ..Default::default()

@@ -5,6 +5,8 @@ failure detector), and is refused while SYS_FAILURE_EN is 0 or for a combination
 means nothing."""
 
 import asyncio
+import math
+import time
 
 import pytest
 from mavsdk.asyncio.plugins.failure import FailureAsync, FailureError, FailureType, FailureUnit
@@ -137,3 +139,107 @@ def test_pymavlink_refusals_with_reasons(mav):
     # Nothing was broken by the refusals: GPS still healthy.
     gps = mavlink.MAV_SYS_STATUS_SENSOR_GPS
     c.recv("SYS_STATUS", c.wall(3), cond=lambda m: m.onboard_control_sensors_health & gps)
+
+
+BATTERY, RC_SIGNAL = 100, 104
+OK, WRONG, DELAYED, INTERMITTENT = 0, 4, 5, 7
+BATTERY_BIT = mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+GPS_BIT = mavlink.MAV_SYS_STATUS_SENSOR_GPS
+
+
+def sticks_and_pump(c, sim_s, speedup):
+    """Send centred sticks (MANUAL_CONTROL) every ~5 ms wall for `sim_s` simulated
+    seconds, reading the vehicle meanwhile (so STATUSTEXTs and HEARTBEATs are recorded)."""
+    end = time.monotonic() + sim_s / speedup
+    while time.monotonic() < end:
+        c.conn.mav.manual_control_send(c.target, 0, 0, 500, 0, 0)
+        c._pump(0.005)
+
+
+@pytest.mark.timeout(90)
+def test_pymavlink_rc_signal_off_in_posctl_returns_and_restore_regains(mav):
+    speedup = 25  # hovering()'s
+    c, n = hovering(mav, 5.0)
+    sticks_and_pump(c, 0.5, speedup)
+    c.conn.mav.command_long_send(c.target, 0, mavlink.MAV_CMD_DO_SET_MODE, 0, 1, 3, 0, 0, 0, 0, 0)
+    sticks_and_pump(c, 1.0, speedup)
+    assert c.last["HEARTBEAT"].custom_mode == 3 << 16, "POSCTL"
+    # The sticks keep coming from the client, but the RC link no longer delivers them.
+    c.conn.mav.command_long_send(c.target, 0, INJECT, 0, RC_SIGNAL, OFF, 0, 0, 0, 0, 0)
+    n = len(c.statustexts)
+    sticks_and_pump(c, 2.0, speedup)  # COM_RC_LOSS_T 0.5 s, NAV_RCL_ACT 2 (return)
+    texts = [t for _, _, t in c.statustexts[n:]]
+    assert "Failure injection: RC signal off" in texts, texts
+    assert "Manual control lost: returning to launch" in texts, texts
+    c.wait_mode("RTL", sim_s=2)
+    n = len(c.statustexts)
+    c.conn.mav.command_long_send(c.target, 0, INJECT, 0, RC_SIGNAL, OK, 0, 0, 0, 0, 0)
+    sticks_and_pump(c, 1.0, speedup)
+    c.wait_statustext(n, c.wall(1), cond=lambda t: t.startswith("Manual control regained after"),
+                      what="manual control regained")
+
+
+@pytest.mark.timeout(90)
+def test_pymavlink_battery_monitor_off_is_unhealthy_warns_and_restore_heals(mav):
+    c, n = hovering(mav, 5.0)
+    c.recv("SYS_STATUS", c.wall(2), cond=lambda m: m.onboard_control_sensors_health & BATTERY_BIT)
+    assert c.command_long(INJECT, BATTERY, OFF, 0).result == mavlink.MAV_RESULT_ACCEPTED
+    c.wait_statustext(n, c.wall(2), cond=lambda t: t == "Battery unhealthy: no power monitor reading",
+                      what="battery unhealthy")
+    s = c.recv("SYS_STATUS", c.wall(2), cond=lambda m: not m.onboard_control_sensors_health & BATTERY_BIT,
+               what="battery health off")
+    assert (s.voltage_battery, s.battery_remaining) == (65535, -1), s
+    # PX4's action for an unhealthy battery is a warning: the vehicle keeps hovering.
+    c.wait_sim(2.0)
+    hb = c.last["HEARTBEAT"]
+    assert hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and hb.custom_mode == (4 << 16) | (3 << 24), hb
+    n = len(c.statustexts)
+    assert c.command_long(INJECT, BATTERY, OK, 0).result == mavlink.MAV_RESULT_ACCEPTED
+    c.wait_statustext(n, c.wall(2), cond=lambda t: t == "Battery reading regained", what="regained")
+    s = c.recv("SYS_STATUS", c.wall(2), cond=lambda m: m.onboard_control_sensors_health & BATTERY_BIT,
+               what="battery health back")
+    assert 0 <= s.battery_remaining <= 100 and s.voltage_battery < 65535, s
+
+
+def north_m(c, lat0_e7):
+    return (c.last["GLOBAL_POSITION_INT"].lat - lat0_e7) * 1e-7 * 111_195.0
+
+
+@pytest.mark.timeout(90)
+def test_pymavlink_gps_wrong_is_rejected_by_the_gate_then_reset_to(mav):
+    c, n = hovering(mav, 10.0)
+    lat0 = c.recv("GLOBAL_POSITION_INT", c.wall(1)).lat
+    assert c.command_long(INJECT, GPS, WRONG, 0).result == mavlink.MAV_RESULT_ACCEPTED
+    # The 50 m jump fails the innovation gate: no fix accepted for 1 s → position lost.
+    c.wait_statustext(n, c.wall(3), cond=lambda t: t.startswith("GPS lost"), what="GPS lost (gated)")
+    # Consistent wrong fixes: the estimator resets to them (EKF2's reset after timeout).
+    c.wait_statustext(n, c.wall(3), cond=lambda t: t.startswith("GPS regained"), what="reset to the fix")
+    c.recv("GLOBAL_POSITION_INT", c.wall(2), cond=lambda m: north_m(c, lat0) > 40.0,
+           what="estimate 50 m north")
+
+
+def watch_gps_valid(c, sim_s):
+    """Over `sim_s`: every SYS_STATUS has the GPS health bit, no 'GPS lost' text."""
+    n = len(c.statustexts)
+    msgs = c.collect(sim_s, ["SYS_STATUS", "HEARTBEAT"])
+    sys = [m for m in msgs if m.get_type() == "SYS_STATUS"]
+    assert len(sys) >= sim_s - 1, len(sys)
+    assert all(m.onboard_control_sensors_health & GPS_BIT for m in sys)
+    texts = [t for _, _, t in c.statustexts[n:]]
+    assert not any(t.startswith("GPS lost") or "no global position" in t for t in texts), texts
+    assert all(m.custom_mode == (4 << 16) | (3 << 24) for m in msgs if m.get_type() == "HEARTBEAT")
+
+
+@pytest.mark.timeout(90)
+@pytest.mark.parametrize("kind", [INTERMITTENT, DELAYED], ids=["intermittent", "delayed"])
+def test_pymavlink_gps_intermittent_or_delayed_keeps_position_valid(mav, kind):
+    c, n = hovering(mav, 10.0)
+    p0 = c.recv("LOCAL_POSITION_NED", c.wall(1))
+    assert c.command_long(INJECT, GPS, kind, 0).result == mavlink.MAV_RESULT_ACCEPTED
+    watch_gps_valid(c, 8.0)
+    p = c.recv("LOCAL_POSITION_NED", c.wall(1))
+    assert math.hypot(p.x - p0.x, p.y - p0.y) < 2.0 and abs(p.z - p0.z) < 1.0, (p0, p)
+    # and the failure really is in force: restoring it is answered and announced
+    n = len(c.statustexts)
+    assert c.command_long(INJECT, GPS, OK, 0).result == mavlink.MAV_RESULT_ACCEPTED
+    c.wait_statustext(n, c.wall(1), cond=lambda t: t == "Failure injection: GPS ok")

@@ -34,8 +34,8 @@ impl Autopilot {
     /// Check the power monitor's remaining charge against the thresholds.
     pub(crate) fn battery_failsafe(&mut self) {
         let battery = self.battery_report();
-        if battery.cells == 0 {
-            return; // no power monitor reading yet
+        if !self.power_monitor_check(battery.cells > 0) {
+            return; // no power monitor reading (yet, or any more)
         }
         let cp = self.commander_params();
         let level = commander::battery_level(
@@ -74,6 +74,47 @@ impl Autopilot {
         };
         self.failsafe(action, sev, &reason);
     }
+}
+
+impl Autopilot {
+    /// PX4's battery health check (`batteryCheck.cpp`, failsafe flag `battery_unhealthy`,
+    /// action Warn): a power monitor that has reported and then falls silent (no cells,
+    /// e.g. MAV_CMD_INJECT_FAILURE battery OFF) → STATUSTEXT CRITICAL "Battery unhealthy: no
+    /// power monitor reading", once; its readings back → INFO "Battery reading regained".
+    /// SYS_STATUS shows the battery health bit off meanwhile (telemetry reads the cells).
+    /// Returns whether there is a reading for the level checks.
+    fn power_monitor_check(&mut self, reading: bool) -> bool {
+        let was = self.monitors.power;
+        self.monitors.power = match (reading, was) {
+            (true, _) => PowerMonitor::Reporting,
+            (false, PowerMonitor::Reporting) => PowerMonitor::Lost,
+            (false, w) => w,
+        };
+        match (was, self.monitors.power) {
+            (PowerMonitor::Reporting, PowerMonitor::Lost) => self.failsafe(
+                FailsafeAction::Warn,
+                severity::CRITICAL,
+                "Battery unhealthy: no power monitor reading",
+            ),
+            (PowerMonitor::Lost, PowerMonitor::Reporting) => {
+                self.text(severity::INFO, "Battery reading regained".into())
+            }
+            _ => {}
+        }
+        reading
+    }
+}
+
+/// The power monitor as the battery check has seen it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PowerMonitor {
+    /// No reading yet since boot.
+    #[default]
+    NotYet,
+    /// Reading.
+    Reporting,
+    /// It reported, then stopped.
+    Lost,
 }
 
 #[cfg(test)]

@@ -182,6 +182,8 @@ pub struct Monitors {
     pub(crate) attitude: failure_detector::AttitudeMonitor,
     /// Descending without position (until touchdown, a mode change or disarm).
     pub(crate) descend: bool,
+    /// The power monitor: reporting, or lost after it reported (battery health).
+    pub(crate) power: battery::PowerMonitor,
     /// ([m/s] touchdown speed, [rad] touchdown tilt) the airframe survives.
     pub(crate) crash_limits: (f64, f64),
 }
