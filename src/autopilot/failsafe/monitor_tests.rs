@@ -203,3 +203,24 @@ fn the_imu_finds_the_crash_the_plant_had_at_the_speed_it_had() {
     );
     assert!(!s.v.autopilot.armed());
 }
+
+#[test]
+fn power_monitor_off_is_reported_once_and_restore_is_announced() {
+    let mut s = Sim::hovering(5.0);
+    s.inject(FailureUnit::Battery, FailureType::Off, 0);
+    s.run(10.0);
+    let lost = "Battery unhealthy: no power monitor reading";
+    assert_eq!(
+        s.texts.iter().filter(|t| t.contains(lost)).count(),
+        1,
+        "{:?}",
+        s.texts
+    );
+    // PX4's action for an unhealthy battery is a warning: the vehicle keeps hovering.
+    assert_eq!(s.v.autopilot.mode(), FlightMode::Hold);
+    assert_eq!(s.v.autopilot.battery_report().cells, 0);
+    s.inject(FailureUnit::Battery, FailureType::Ok, 0);
+    s.run(0.5);
+    assert!(s.said("Battery reading regained"), "{:?}", s.texts);
+    assert!(s.v.autopilot.battery_report().cells > 0);
+}
