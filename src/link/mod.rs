@@ -43,6 +43,7 @@ pub mod probe;
 mod radio;
 mod serve_command;
 mod setpoint;
+pub mod signing;
 mod streams;
 mod tcp;
 mod telemetry;
