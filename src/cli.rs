@@ -83,6 +83,9 @@ pub struct SimArgs {
 struct RunArgs {
     #[command(flatten)]
     sim: SimArgs,
+    /// MAVLink 2 signing key for every link: a file of 32 raw bytes or 64 hex digits.
+    #[arg(long, value_name = "FILE")]
+    signing_key: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -287,10 +290,16 @@ fn sim_config(
 fn cmd_run(a: RunArgs) -> ExitCode {
     use std::sync::atomic::AtomicBool;
     use std::sync::Arc;
-    let cfg = match sim_config(&a.sim, 1.0) {
+    let mut cfg = match sim_config(&a.sim, 1.0) {
         Ok(c) => c,
         Err(e) => return fail(e),
     };
+    if let Some(path) = &a.signing_key {
+        match quadsitl::link::signing::read_key_file(path) {
+            Ok(k) => cfg.signing_key = Some(k),
+            Err(e) => return fail(format!("--signing-key {e}")),
+        }
+    }
     let mut vehicles = quadsitl::sim::runner::build_vehicles(&cfg);
     if let Some(path) = &a.sim.mission {
         let file = match quadsitl::autopilot::mission::file::load(path) {

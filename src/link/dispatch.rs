@@ -40,6 +40,9 @@ impl VehicleLink {
                 return;
             }
             Decoded::Unparsed(raw) => {
+                if !self.signing_passes(&raw, chan) {
+                    return;
+                }
                 self.stats.msgs_in += 1;
                 self.stats.unparsed += 1;
                 self.net.heard(chan, addr, at);
@@ -48,6 +51,9 @@ impl VehicleLink {
             }
             Decoded::Msg(raw, msg) => (raw, msg),
         };
+        if !self.signing_passes(&raw, chan) {
+            return;
+        }
         self.stats.msgs_in += 1;
         self.net.heard(chan, addr, at);
         if !is_for_us(self.net.sysid, &msg) {
@@ -55,6 +61,10 @@ impl VehicleLink {
             return;
         }
         if !self.radio.passes(&msg) {
+            return;
+        }
+        if let MavMessage::SETUP_SIGNING(d) = &msg {
+            self.setup_signing(chan, d);
             return;
         }
         let from = Client {

@@ -1,5 +1,5 @@
 //! MAVLink framing on byte buffers: split a UDP datagram into frames (MAVLink 1 and 2,
-//! CRC checked, signatures skipped, not verified; MAVLink 2 frames with an undefined
+//! CRC checked, signatures kept for `signing` to verify; MAVLink 2 frames with an undefined
 //! incompatibility flag discarded, as the spec and the C library do) and encode outgoing MAVLink 2 frames
 //! into a stack buffer. No allocation on either path.
 
@@ -26,6 +26,8 @@ pub struct RawFrame<'a> {
     pub msgid: u32,
     /// Payload bytes as sent (MAVLink 2 may have trimmed trailing zeros).
     pub payload: &'a [u8],
+    /// The whole frame, signature included (checked by `signing`).
+    pub bytes: &'a [u8],
 }
 
 /// What one frame in a datagram turned out to be.
@@ -95,6 +97,7 @@ fn try_frame(b: &[u8]) -> Option<(usize, RawFrame<'_>)> {
                 compid: b[4],
                 msgid,
                 payload: &b[6..6 + len],
+                bytes: &b[..total],
             };
             Some((total, frame))
         }
@@ -125,6 +128,7 @@ fn try_frame(b: &[u8]) -> Option<(usize, RawFrame<'_>)> {
                 compid: b[6],
                 msgid,
                 payload: &b[hdr..hdr + len],
+                bytes: &b[..total],
             };
             Some((total, frame))
         }

@@ -44,6 +44,7 @@ mod radio;
 mod serve_command;
 mod setpoint;
 pub mod signing;
+mod signing_link;
 mod streams;
 mod tcp;
 mod telemetry;
@@ -145,6 +146,8 @@ pub struct LinkStats {
     pub rx_dropped: u64,
     /// Inbound datagrams waiting their turn now (the work budget defers them).
     pub rx_queued: usize,
+    /// Inbound frames dropped by MAVLink 2 signing (unsigned, bad signature, replayed).
+    pub signing_dropped: u64,
 }
 
 /// A status snapshot at a fixed home, for unit tests of the translators.

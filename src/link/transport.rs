@@ -19,6 +19,7 @@ use std::sync::{mpsc, Arc, OnceLock};
 use std::time::Instant;
 
 use mavlink::dialects::common::MavMessage;
+use mavlink::Message;
 
 use super::flight_log::LogStore;
 use super::inbox::{Inbox, InboxStats};
@@ -35,6 +36,21 @@ pub const MAX_IN_FLIGHT_BYTES: usize = 4 * 1024 * 1024;
 
 /// Queue `d` for the simulation thread unless [`MAX_IN_FLIGHT_BYTES`] are already
 /// waiting (then it is dropped and counted). False when the link is gone.
+/// Link id carried in our signatures: the channel index (as the C library's channel).
+fn link_id(chan: usize) -> u8 {
+    chan.min(usize::from(u8::MAX)) as u8
+}
+
+/// Sign an encoded frame when the link has a key (MAVLink 2 only).
+fn sign(s: &mut super::signing::LinkSigning, raw: &mut mavlink::MAVLinkV2MessageRaw, chan: usize) {
+    if !s.enabled() {
+        return;
+    }
+    let len = raw.raw_bytes().len();
+    let extra = MavMessage::extra_crc(raw.message_id());
+    s.sign(raw.as_mut_slice(), len, link_id(chan), extra);
+}
+
 pub(super) fn enqueue(tx: &mpsc::Sender<Datagram>, waker: &Waker, d: Datagram) -> bool {
     let n = d.bytes.len();
     if waker.in_flight.load(Ordering::Acquire) + n > MAX_IN_FLIGHT_BYTES {
@@ -197,6 +213,8 @@ pub struct Channel {
     peers: Vec<Peer>,
     /// MAVLink sequence number on this channel.
     seq: u8,
+    /// MAVLink 2 signing of this link (key, timestamp, inbound streams).
+    pub signing: super::signing::LinkSigning,
 }
 
 impl Channel {
@@ -282,6 +300,7 @@ impl Transport {
                     fixed: None,
                     peers: Vec::new(),
                     seq: 0,
+                    signing: Default::default(),
                 });
                 continue;
             }
@@ -315,6 +334,7 @@ impl Transport {
                 fixed,
                 peers: Vec::new(),
                 seq: 0,
+                signing: Default::default(),
             });
         }
         Ok(Self {
@@ -428,8 +448,9 @@ impl Transport {
         let Some(c) = self.channels.get_mut(to.chan) else {
             return;
         };
-        let raw = frame::encode(sysid, c.seq, msg);
+        let mut raw = frame::encode(sysid, c.seq, msg);
         c.seq = c.seq.wrapping_add(1);
+        sign(&mut c.signing, &mut raw, to.chan);
         let ok = c.io.send(raw.raw_bytes(), to.addr);
         self.count(ok);
         if to.chan == 0 {
@@ -443,6 +464,22 @@ impl Transport {
             return;
         };
         c.seq = c.seq.wrapping_add(1);
+        // Frames encoded elsewhere (raw COMMAND_ACKs) are signed here when the link has a key.
+        let mut buf = [0u8; 280];
+        let bytes = if c.signing.enabled()
+            && bytes.len() >= 12
+            && bytes.len() + super::signing::SIGNATURE_LEN <= buf.len()
+        {
+            buf[..bytes.len()].copy_from_slice(bytes);
+            let msgid = u32::from_le_bytes([bytes[7], bytes[8], bytes[9], 0]);
+            let extra = MavMessage::extra_crc(msgid);
+            let n = c
+                .signing
+                .sign(&mut buf, bytes.len(), link_id(to.chan), extra);
+            &buf[..n]
+        } else {
+            bytes
+        };
         let ok = c.io.send(bytes, to.addr);
         self.count(ok);
     }
@@ -461,8 +498,9 @@ impl Transport {
         if !c.has_peers() {
             return;
         }
-        let raw = frame::encode(sysid, c.seq, msg);
+        let mut raw = frame::encode(sysid, c.seq, msg);
         c.seq = c.seq.wrapping_add(1);
+        sign(&mut c.signing, &mut raw, chan);
         let bytes = raw.raw_bytes();
         let (mut sent, mut dropped) = match &c.io {
             Io::Tcp(t) => t.send(bytes, None),
@@ -484,6 +522,21 @@ impl Transport {
         self.stats.send_dropped += dropped;
         if chan == 0 {
             self.logs.record(bytes);
+        }
+    }
+
+    /// Set or clear (all-zero key) the signing key of every link (`--signing-key`).
+    pub fn set_signing_key(&mut self, key: [u8; 32], initial_timestamp: u64) {
+        for c in &mut self.channels {
+            c.signing.set_key(key, initial_timestamp);
+        }
+    }
+
+    /// Keep every link's signing timestamp at least simulated UTC `unix_us` [µs].
+    pub fn observe_clock(&mut self, unix_us: u64) {
+        let ts = super::signing::timestamp_from_unix_us(unix_us);
+        for c in &mut self.channels {
+            c.signing.observe_clock(ts);
         }
     }
 

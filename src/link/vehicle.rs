@@ -41,6 +41,8 @@ pub struct VehicleLink {
     pub(super) ap: Option<super::ardupilot::ArduState>,
     /// Injected radio failures (RC receiver, telemetry radio).
     pub(super) radio: super::radio::Radio,
+    /// The first frame dropped by signing was reported (STATUSTEXT once).
+    pub(super) warned_signing: bool,
 }
 
 impl VehicleLink {
@@ -77,6 +79,7 @@ impl VehicleLink {
             rx_at: Instant::now(),
             ap: None,
             radio: Default::default(),
+            warned_signing: false,
         })
     }
 
@@ -159,8 +162,12 @@ impl VehicleLink {
     /// stamped with simulated UTC (time since boot when UTC is unknown).
     fn follow_flight(&mut self, now_us: u64, vehicle: &impl VehicleApi) {
         let s = vehicle.status();
+        if let Some(utc) = s.utc_at_boot_us {
+            self.net.observe_clock(utc.saturating_add(now_us));
+        }
         let logs = &mut self.net.logs;
         logs.set_time(s.utc_at_boot_us.unwrap_or(0).saturating_add(now_us));
+
         match (s.armed, logs.recording()) {
             (true, false) => logs.start(),
             (false, true) => logs.finish(),

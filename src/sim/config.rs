@@ -42,6 +42,9 @@ pub struct SimConfig {
     pub utc_start_us: u64,
     /// Which autopilot the vehicles are on the wire (`--autopilot`; default PX4).
     pub autopilot: crate::link::Autopilot,
+    /// MAVLink 2 signing key of every link at start (`--signing-key`; default none:
+    /// unsigned, signed frames accepted unverified).
+    pub signing_key: Option<[u8; 32]>,
 }
 
 impl SimConfig {
@@ -60,6 +63,7 @@ impl SimConfig {
             speedup: 1.0,
             utc_start_us: host_utc_at_start_us(),
             autopilot: crate::link::Autopilot::Px4,
+            signing_key: None,
         }
     }
 

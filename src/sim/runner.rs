@@ -172,6 +172,9 @@ pub fn run_with_stats(
             )
         })?;
         link.set_autopilot(cfg.autopilot, 0);
+        if let Some(key) = cfg.signing_key {
+            link.set_signing_key(key, cfg.utc_start_us);
+        }
         v.link = Some(link);
     }
     {
