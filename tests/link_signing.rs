@@ -143,4 +143,17 @@ fn signing_gates_every_inbound_frame_and_signs_every_answer() {
     send_raw(&mut h, &signed(&mut me, 4, &setup([0; 32], 0)));
     assert_eq!(param_values(&h.exchange(0, &param_read())), 1);
     assert_eq!(h.link.stats().signing_dropped, 3);
+    // SYS_STATUS.errors_comm counts the signing drops too.
+    h.gcs[0].take();
+    h.run_for(1_500_000);
+    let errors = h.gcs[0]
+        .take()
+        .iter()
+        .filter_map(|r| match &r.msg {
+            MavMessage::SYS_STATUS(s) => Some(s.errors_comm),
+            _ => None,
+        })
+        .last()
+        .expect("SYS_STATUS");
+    assert_eq!(errors, 3);
 }

@@ -177,7 +177,9 @@ impl VehicleLink {
 
     fn send_streams(&mut self, now_us: u64, vehicle: &impl VehicleApi) {
         let s = vehicle.status();
-        let errors = self.stats.bad_frames.min(u64::from(u16::MAX)) as u16;
+        // errors_comm: frames that failed framing or signing.
+        let errors =
+            (self.stats.bad_frames + self.stats.signing_dropped).min(u64::from(u16::MAX)) as u16;
         for chan in 0..self.streams.len() {
             if !self.net.channels[chan].has_peers() {
                 continue;
