@@ -149,11 +149,11 @@ fn signing_gates_every_inbound_frame_and_signs_every_answer() {
     let errors = h.gcs[0]
         .take()
         .iter()
-        .filter_map(|r| match &r.msg {
+        .rev()
+        .find_map(|r| match &r.msg {
             MavMessage::SYS_STATUS(s) => Some(s.errors_comm),
             _ => None,
         })
-        .last()
         .expect("SYS_STATUS");
     assert_eq!(errors, 3);
 }
