@@ -61,6 +61,10 @@ pub struct LinkSigning {
     key: Option<[u8; 32]>,
     /// Our timestamp [10 µs since 2015]: last used or the newest seen.
     timestamp: u64,
+    /// Reference of the one-minute rule for new streams [10 µs since 2015]: the initial
+    /// timestamp and the newest accepted inbound one — not the simulated clock, which at
+    /// `--speedup` > 1 runs ahead of the wall clock a ground station signs with.
+    seen: u64,
     /// (sysid, compid, link id) → last accepted timestamp.
     streams: Vec<((u8, u8, u8), u64)>,
 }
@@ -77,6 +81,7 @@ impl LinkSigning {
     pub fn set_key(&mut self, key: [u8; 32], initial_timestamp: u64) {
         self.key = (key != [0u8; 32]).then_some(key);
         self.timestamp = self.timestamp.max(initial_timestamp);
+        self.seen = self.seen.max(initial_timestamp);
         self.streams.clear();
     }
 
@@ -118,7 +123,7 @@ impl LinkSigning {
                 *last = ts;
             }
             None => {
-                if ts.saturating_add(NEW_STREAM_MAX_BEHIND) < self.timestamp {
+                if ts.saturating_add(NEW_STREAM_MAX_BEHIND) < self.seen {
                     return Err(Reject::Replay);
                 }
                 if self.streams.len() >= MAX_STREAMS {
@@ -131,6 +136,7 @@ impl LinkSigning {
             }
         }
         self.timestamp = self.timestamp.max(ts);
+        self.seen = self.seen.max(ts);
         Ok(())
     }
 
@@ -266,9 +272,13 @@ mod tests {
         let mut tx = LinkSigning::default();
         tx.set_key(key, 0);
         let old = signed(&mut tx, 200, 0);
+        // A simulated clock far ahead (high speedup) does not make a new stream stale.
+        let mut ahead = LinkSigning::default();
+        ahead.set_key(key, 0);
+        ahead.observe_clock(100 * NEW_STREAM_MAX_BEHIND);
+        assert_eq!(ahead.check(&old, 21), Ok(()));
         let mut rx = LinkSigning::default();
-        rx.set_key(key, 0);
-        rx.observe_clock(NEW_STREAM_MAX_BEHIND + 10);
+        rx.set_key(key, NEW_STREAM_MAX_BEHIND + 10);
         assert_eq!(rx.check(&old, 21), Err(Reject::Replay));
     }
 
