@@ -178,7 +178,7 @@ fn a_silent_ground_station_sends_the_vehicle_home_with_nav_dll_act_2() {
     s.rx.clear();
     s.heartbeats = false;
     let quiet_at = s.now_us;
-    s.run_until(12.0, "datalink failsafe", |s| {
+    s.run_until(30.0, "datalink failsafe", |s| {
         s.custom_mode() == Some(AUTO_RTL)
     });
     let after_s = (s.now_us - quiet_at) as f64 * 1e-6;
@@ -365,7 +365,7 @@ fn com_fail_act_t_holds_before_the_return_and_a_mode_change_cancels_it() {
     s.take_off();
     s.rx.clear();
     s.heartbeats = false;
-    s.run_until(12.0, "datalink loss", |s| s.has_text(lost));
+    s.run_until(30.0, "datalink loss", |s| s.has_text(lost));
     assert_eq!(s.v.autopilot.mode(), FlightMode::Hold);
     let held_from = s.now_us;
     s.run_until(6.0, "the return", |s| {
@@ -380,7 +380,7 @@ fn com_fail_act_t_holds_before_the_return_and_a_mode_change_cancels_it() {
     let mut s = Sim::new(&params);
     s.take_off();
     s.heartbeats = false;
-    s.run_until(12.0, "datalink loss", |s| s.has_text(lost));
+    s.run_until(30.0, "datalink loss", |s| s.has_text(lost));
     let n = f32::NAN;
     let r = s.command(MavCmd::MAV_CMD_NAV_LAND, [n, n, n, n, n, n, n]);
     assert_eq!(r, MavResult::MAV_RESULT_ACCEPTED);

@@ -384,11 +384,6 @@ impl Autopilot {
         self.terminated
     }
 
-    /// A parameter's value.
-    pub(crate) fn param(&self, name: &str) -> f64 {
-        self.params.get(name)
-    }
-
     /// [µs] simulated time of the current tick.
     pub(crate) fn now_us(&self) -> u64 {
         self.now_us

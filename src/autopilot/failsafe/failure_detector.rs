@@ -104,17 +104,19 @@ impl Autopilot {
                 false
             }
         };
+        // The values cached when the parameter store last changed (no name look-ups at 50 Hz).
+        let fp = self.fs().params;
         let r = over(
             &mut m.roll_since_us,
             roll_d,
-            self.param("FD_FAIL_R"),
-            self.param("FD_FAIL_R_TTRI"),
+            fp.fd_fail_r_deg,
+            fp.fd_fail_r_ttri_s,
         );
         let p = over(
             &mut m.pitch_since_us,
             pitch_d,
-            self.param("FD_FAIL_P"),
-            self.param("FD_FAIL_P_TTRI"),
+            fp.fd_fail_p_deg,
+            fp.fd_fail_p_ttri_s,
         );
         let trigger = (r || p) && !m.triggered && m.takeoff_us.is_some();
         if trigger {
@@ -130,10 +132,10 @@ impl Autopilot {
         let since_takeoff_s = m
             .takeoff_us
             .map_or(0.0, |t| now.saturating_sub(t) as f64 * 1e-6);
-        let lockdown = self.param("COM_LKDOWN_TKO");
+        let lockdown = fp.lockdown_tko_s;
         let action = if lockdown >= 0.0 && since_takeoff_s < lockdown {
             FailsafeAction::Disarm
-        } else if self.param("CBRK_FLIGHTTERM") != CBRK_FLIGHTTERM_KEY {
+        } else if fp.cbrk_flightterm != CBRK_FLIGHTTERM_KEY {
             FailsafeAction::Terminate
         } else {
             FailsafeAction::Warn

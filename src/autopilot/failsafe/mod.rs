@@ -70,7 +70,7 @@ pub const PARAMS: &[ParamDef] = &[
 const CHECK_PERIOD_US: u64 = 20_000;
 
 /// The failsafe parameters, re-read when the store changes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FailsafeParams {
     /// NAV_DLL_ACT.
     pub dll_act: i64,
@@ -80,6 +80,17 @@ pub struct FailsafeParams {
     pub rcl_act: i64,
     /// [µs] COM_FAIL_ACT_T.
     pub fail_act_us: u64,
+    /// [µs] COM_POS_FS_DELAY.
+    pub pos_fs_delay_us: u64,
+    /// [deg] FD_FAIL_R, FD_FAIL_P; [s] FD_FAIL_R_TTRI, FD_FAIL_P_TTRI.
+    pub fd_fail_r_deg: f64,
+    pub fd_fail_r_ttri_s: f64,
+    pub fd_fail_p_deg: f64,
+    pub fd_fail_p_ttri_s: f64,
+    /// [s] COM_LKDOWN_TKO.
+    pub lockdown_tko_s: f64,
+    /// CBRK_FLIGHTTERM.
+    pub cbrk_flightterm: f64,
 }
 
 impl FailsafeParams {
@@ -90,6 +101,13 @@ impl FailsafeParams {
             dl_loss_us: (p.get("COM_DL_LOSS_T").max(0.0) * 1e6) as u64,
             rcl_act: p.get("NAV_RCL_ACT") as i64,
             fail_act_us: (p.get("COM_FAIL_ACT_T").max(0.0) * 1e6).round() as u64,
+            pos_fs_delay_us: (p.get("COM_POS_FS_DELAY").max(0.0) * 1e6) as u64,
+            fd_fail_r_deg: p.get("FD_FAIL_R"),
+            fd_fail_r_ttri_s: p.get("FD_FAIL_R_TTRI"),
+            fd_fail_p_deg: p.get("FD_FAIL_P"),
+            fd_fail_p_ttri_s: p.get("FD_FAIL_P_TTRI"),
+            lockdown_tko_s: p.get("COM_LKDOWN_TKO"),
+            cbrk_flightterm: p.get("CBRK_FLIGHTTERM"),
         }
     }
 }

@@ -67,7 +67,7 @@ impl Autopilot {
                     "GPS lost: global position invalid, dead reckoning".into(),
                 );
             }
-            let delay_us = (self.param("COM_POS_FS_DELAY") * 1e6) as u64;
+            let delay_us = self.fs().params.pos_fs_delay_us;
             let lost_for = now.saturating_sub(m.lost_since_us.unwrap_or(now));
             let flying = self.armed() && self.landed() != LandedState::OnGround;
             if !m.acted && flying && needs_position(self.mode()) && lost_for >= delay_us {
