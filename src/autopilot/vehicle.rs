@@ -264,6 +264,12 @@ impl Autopilot {
         self.request.take()
     }
 
+    /// True when a reboot or shutdown waits (cheap check for the simulation's hot step).
+    #[inline]
+    pub fn has_request(&self) -> bool {
+        self.request.is_some()
+    }
+
     /// Whether this vehicle is alone in its process (then shutdown ends the process).
     pub fn set_sole_vehicle(&mut self, sole: bool) {
         self.sole_vehicle = sole;

@@ -123,7 +123,9 @@ impl SimVehicle {
         if self.autopilot.has_world_requests() {
             self.apply_world_requests();
         }
-        self.serve_request();
+        if self.autopilot.has_request() {
+            self.serve_request();
+        }
         let sample = self.sensors.sample(&self.plant, now_us);
         self.accel_frd_m_s2 = sample.accel_frd_m_s2;
         let b = self.plant.battery();
